@@ -1,0 +1,8 @@
+file(GLOB TUMBLER_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(TUMBLER_ANALYSIS_SOURCES)
+  add_library(tumbler_analysis STATIC ${TUMBLER_ANALYSIS_SOURCES})
+  target_link_libraries(tumbler_analysis PUBLIC tumbler_io Eigen3::Eigen PRIVATE tumbler_warnings)
+else()
+  add_library(tumbler_analysis INTERFACE)
+  target_link_libraries(tumbler_analysis INTERFACE tumbler_io Eigen3::Eigen)
+endif()

@@ -1,0 +1,33 @@
+#include "apps/commands.hpp"
+
+#include <fmt/core.h>
+
+#include "core/kokkos_compat.hpp"
+#include "core/version.hpp"
+
+namespace tumbler::app {
+
+int cmd_info() {
+  fmt::print("tumbler {}\n", TUMBLER_VERSION);
+  fmt::print("Kokkos {}\n", kokkos_version_string());
+  std::string backends;
+#ifdef KOKKOS_ENABLE_SERIAL
+  backends += " serial";
+#endif
+#ifdef KOKKOS_ENABLE_OPENMP
+  backends += " openmp";
+#endif
+#ifdef KOKKOS_ENABLE_CUDA
+  backends += " cuda";
+#endif
+  fmt::print("backends:{}\n", backends);
+  fmt::print("default execution space: {}\n", Kokkos::DefaultExecutionSpace::name());
+#ifdef KOKKOS_ENABLE_OPENMP
+  fmt::print("openmp threads: {}\n", concurrency<Kokkos::OpenMP>());
+#endif
+  fmt::print("precisions: double float\n");
+  fmt::print("shapes: sphere superquadric\n");
+  return 0;
+}
+
+}  // namespace tumbler::app

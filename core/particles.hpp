@@ -1,0 +1,69 @@
+// The particle store: structure of arrays in Kokkos Views, with capacity that grows on insertion.
+#pragma once
+
+#include "core/kokkos_compat.hpp"
+
+#include <cstdint>
+#include <cstddef>
+
+namespace tumbler {
+
+template <class Real, class ExecSpace>
+struct ParticleStore {
+  using execution_space = ExecSpace;
+  using memory_space = typename ExecSpace::memory_space;
+  using Vec3View = Kokkos::View<Real* [3], memory_space>;
+  using QuatView = Kokkos::View<Real* [4], memory_space>;
+  using IntView = Kokkos::View<int*, memory_space>;
+  using IdView = Kokkos::View<std::int64_t*, memory_space>;
+
+  Vec3View x;       // position (m), world frame
+  Vec3View v;       // velocity (m/s)
+  Vec3View omega;   // angular velocity (rad/s), world frame
+  QuatView q;       // orientation, body -> world
+  Vec3View f;       // force (N)
+  Vec3View torque;  // torque (N m), world frame
+  IntView species;  // index into the species table
+  IdView id;        // persistent id, unique over the run, assigned in insertion order
+
+  std::size_t size = 0;      // live particles: indices [0, size)
+  std::size_t capacity = 0;  // allocated length of every View
+
+  ParticleStore() = default;
+  explicit ParticleStore(std::size_t cap) { reserve(cap); }
+
+  // Grows every View to at least `cap`, keeping the first `size` entries; geometric growth so
+  // batched insertion costs amortised O(1) per particle.
+  void reserve(std::size_t cap) {
+    if (cap <= capacity) return;
+    std::size_t c = capacity == 0 ? cap : capacity;
+    while (c < cap) c = c + c / 2 + 1;
+    if (capacity == 0) {
+      x = Vec3View("x", c); v = Vec3View("v", c); omega = Vec3View("omega", c);
+      q = QuatView("q", c); f = Vec3View("f", c); torque = Vec3View("torque", c);
+      species = IntView("species", c); id = IdView("id", c);
+    } else {
+      Kokkos::resize(x, c); Kokkos::resize(v, c); Kokkos::resize(omega, c);
+      Kokkos::resize(q, c); Kokkos::resize(f, c); Kokkos::resize(torque, c);
+      Kokkos::resize(species, c); Kokkos::resize(id, c);
+    }
+    capacity = c;
+  }
+};
+
+// Host copy of the particle state, used by I/O, checkpoints, analysis and tests.
+struct HostParticles {
+  std::size_t n = 0;
+  Kokkos::View<double* [3], Kokkos::HostSpace> x, v, omega;
+  Kokkos::View<double* [4], Kokkos::HostSpace> q;
+  Kokkos::View<int*, Kokkos::HostSpace> species;
+  Kokkos::View<std::int64_t*, Kokkos::HostSpace> id;
+
+  void allocate(std::size_t count) {
+    n = count;
+    x = decltype(x)("hx", n); v = decltype(v)("hv", n); omega = decltype(omega)("homega", n);
+    q = decltype(q)("hq", n); species = decltype(species)("hspecies", n); id = decltype(id)("hid", n);
+  }
+};
+
+}  // namespace tumbler

@@ -1,0 +1,138 @@
+// A scene as plain data: what io/scene_reader produces from a TOML file and what the engine
+// consumes. SI units throughout. Defaults here are the documented defaults (docs/scenes.md).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace tumbler {
+
+using Vec3d = std::array<double, 3>;
+
+enum class Precision { Double, Float };
+enum class ShapeKind { Sphere, Superquadric };
+enum class Accumulation { Auto, HalfAtomic, HalfScatter, Full };
+enum class DampingForm { Liggghts, Exact };    // Exact: beta calibrated so the Hertz model gives e
+enum class CurvatureRule { Mean, Gaussian, Bounding };  // effective radius of a superquadric contact
+
+struct SimulationSpec {
+  double dt = 0;          // time step (s), required
+  double end_time = 0;    // (s), required
+  Vec3d gravity{0, 0, -9.81};
+  Precision precision = Precision::Double;
+  std::uint64_t seed = 12345;
+};
+
+struct MaterialSpec {
+  std::string name;
+  double density = 2500;         // kg/m^3
+  double youngs_modulus = 0;     // Pa, required
+  double poisson_ratio = 0.25;   // -
+};
+
+// Interaction of two materials; a pair not listed uses [interaction_default].
+struct InteractionSpec {
+  std::string material_a, material_b;  // empty for the default
+  double restitution = 0.5;            // (0, 1]
+  double friction = 0.5;               // sliding friction coefficient >= 0
+  double rolling_friction = 0.0;       // constant directional torque model, >= 0; 0 switches it off
+};
+
+struct SpeciesSpec {
+  std::string name;
+  ShapeKind shape = ShapeKind::Sphere;
+  double radius = 0;                  // sphere radius (m)
+  Vec3d semi_axes{0, 0, 0};           // superquadric a, b, c (m)
+  double n1 = 2, n2 = 2;              // superquadric blockiness (2 = ellipsoid)
+  std::string material;
+  std::int64_t count = -1;            // either count ...
+  double mass_fraction = -1;          // ... or mass fraction of insertion.total_mass / total count
+};
+
+struct PlaneSpec {
+  std::string name;
+  Vec3d point{0, 0, 0};
+  Vec3d normal{0, 0, 1};   // points into the region where particles live
+  std::string material;
+  bool finite = false;     // finite: a rectangle centred on point, edges along u and normal x u
+  Vec3d u_axis{1, 0, 0};
+  double half_length_u = 0, half_length_v = 0;
+};
+
+struct DrumSpec {
+  bool enabled = false;
+  Vec3d center{0, 0, 0};   // centre of the drum (midway between the end plates)
+  Vec3d axis{0, 1, 0};     // rotation axis (normalised on load)
+  double radius = 0;       // inner radius (m)
+  double length = 0;       // distance between end plates (m)
+  bool end_plates = true;
+  std::string mantle_material, end_material;
+  double angular_velocity = 0;  // rad/s about +axis (from period or rpm in the file)
+  double start_time = 0;        // rotation starts here (s); before it the drum is at rest
+};
+
+struct RegionSpec {
+  enum class Kind { Box, Cylinder } kind = Kind::Box;
+  Vec3d lo{0, 0, 0}, hi{0, 0, 0};          // box
+  Vec3d center{0, 0, 0}, axis{0, 1, 0};    // cylinder
+  double radius = 0, length = 0;
+};
+
+struct InsertionSpec {
+  RegionSpec region;
+  std::int64_t total_count = -1;     // used with species mass fractions
+  double total_mass = -1;            // alternative to total_count (kg)
+  std::int64_t batch_size = 0;       // 0: everything in one batch
+  std::int64_t every_steps = 1000;   // steps between batches
+  Vec3d velocity{0, 0, 0};           // initial velocity of inserted particles
+  int max_attempts = 200;            // random placements tried per particle
+};
+
+struct OutputSpec {
+  double every_time = 0;            // frame interval (s); 0 = only first and last frame
+  bool enabled = true;
+};
+
+struct CheckpointSpec {
+  double every_time = 0;            // simulated seconds between checkpoints; 0 = off
+  double every_wall_seconds = 600;  // also write one when this much wall time has passed
+  bool enabled = true;
+};
+
+struct NumericsSpec {
+  double skin = -1;                 // neighbour skin (m); <0: 0.1 x smallest diameter
+  Accumulation accumulation = Accumulation::Auto;
+  DampingForm damping = DampingForm::Liggghts;
+  double newton_tolerance = 1e-10;  // superquadric contact, relative to the size
+  int newton_max_iterations = 20;
+  CurvatureRule curvature = CurvatureRule::Mean;
+  bool sort_particles = true;       // reorder by cell at list rebuilds
+  double guard_max_overlap = 0.2;   // fraction of the smaller radius that stops the run
+};
+
+struct Scene {
+  std::string source_path;  // file it came from (for messages)
+  std::string source_text;  // verbatim text (stored in the trajectory metadata)
+  SimulationSpec simulation;
+  std::vector<MaterialSpec> materials;
+  InteractionSpec interaction_default;
+  std::vector<InteractionSpec> interactions;
+  std::vector<SpeciesSpec> species;
+  std::vector<PlaneSpec> planes;
+  DrumSpec drum;
+  InsertionSpec insertion;
+  OutputSpec output;
+  CheckpointSpec checkpoint;
+  NumericsSpec numerics;
+
+  int material_index(const std::string& name) const {
+    for (std::size_t i = 0; i < materials.size(); ++i)
+      if (materials[i].name == name) return int(i);
+    return -1;
+  }
+};
+
+}  // namespace tumbler

@@ -1,0 +1,8 @@
+file(GLOB TUMBLER_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(TUMBLER_IO_SOURCES)
+  add_library(tumbler_io STATIC ${TUMBLER_IO_SOURCES})
+  target_link_libraries(tumbler_io PUBLIC tumbler_kernels HDF5::HDF5 PkgConfig::TOMLPP fmt::fmt PRIVATE tumbler_warnings)
+else()
+  add_library(tumbler_io INTERFACE)
+  target_link_libraries(tumbler_io INTERFACE tumbler_kernels HDF5::HDF5 PkgConfig::TOMLPP fmt::fmt)
+endif()

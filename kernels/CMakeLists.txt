@@ -1,0 +1,10 @@
+# Data-parallel steps; .cpp files hold the explicit instantiations (one per backend/precision,
+# so they compile in parallel).
+file(GLOB TUMBLER_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/detail/*.cpp)
+if(TUMBLER_KERNEL_SOURCES)
+  add_library(tumbler_kernels STATIC ${TUMBLER_KERNEL_SOURCES})
+  target_link_libraries(tumbler_kernels PUBLIC tumbler_shapes PRIVATE tumbler_warnings)
+else()
+  add_library(tumbler_kernels INTERFACE)
+  target_link_libraries(tumbler_kernels INTERFACE tumbler_shapes)
+endif()

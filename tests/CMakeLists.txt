@@ -1,0 +1,32 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(tumbler_test_main STATIC test_main.cpp)
+target_link_libraries(tumbler_test_main PUBLIC tumbler_core GTest::gtest tumbler_warnings)
+target_include_directories(tumbler_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+# tumbler_add_test(<source> [LIBS ...]): one executable per test file; ctest lists every test
+# (typed tests carry the backend and precision in their names: Suite/Serial_double.Name).
+function(tumbler_add_test src)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE tumbler_test_main ${T_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 NO_PRETTY_TYPES
+    PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false;TUMBLER_SOURCE_DIR=${CMAKE_SOURCE_DIR};TUMBLER_BINARY_DIR=${CMAKE_BINARY_DIR}")
+endfunction()
+
+# tests/<layer>/test_*.cpp link only the layer they test (and what it depends on).
+set(layer_libs_core tumbler_core)
+set(layer_libs_shapes tumbler_shapes Eigen3::Eigen)
+set(layer_libs_kernels tumbler_kernels Eigen3::Eigen)
+set(layer_libs_physics tumbler_kernels Eigen3::Eigen)
+set(layer_libs_io tumbler_io tumbler_kernels)
+set(layer_libs_analysis tumbler_analysis)
+set(layer_libs_apps tumbler_io tumbler_kernels)
+foreach(layer core shapes kernels physics io analysis apps)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/test_*.cpp)
+  foreach(src ${srcs})
+    tumbler_add_test(${src} LIBS ${layer_libs_${layer}})
+  endforeach()
+endforeach()
