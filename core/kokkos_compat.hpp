@@ -33,6 +33,8 @@ inline constexpr T pi_v = T(3.141592653589793238462643383279502884L);
 // threads <= 0 leaves the choice to Kokkos (environment: OMP_NUM_THREADS / KOKKOS_NUM_THREADS).
 inline void initialize_kokkos(int threads) {
   if (Kokkos::is_initialized()) return;
+  // Without a binding policy Kokkos prints a warning on every start; leave the user's choice.
+  setenv("OMP_PROC_BIND", "false", 0);
 #if KOKKOS_VERSION >= 30700
   Kokkos::InitializationSettings s;
   if (threads > 0) s.set_num_threads(threads);

@@ -1,21 +1,30 @@
 #pragma once
-// Lists of typed-test configurations for the enabled backends. Serial and OpenMP are required
-// for the standard build (scripts/setup builds Kokkos with both); CUDA is added where enabled.
+// Typed-test configurations for the enabled backends, as global types with short names so that
+// ctest shows e.g. "HertzImpact.Restitution<OpenMP_double>". Serial and OpenMP are in the
+// standard build (scripts/setup builds Kokkos with both); CUDA is added where enabled.
+#ifdef KOKKOS_ENABLE_SERIAL
+struct Serial_double : tumbler::test::Config<Kokkos::Serial, double> {};
+struct Serial_float : tumbler::test::Config<Kokkos::Serial, float> {};
+#endif
+#ifdef KOKKOS_ENABLE_OPENMP
+struct OpenMP_double : tumbler::test::Config<Kokkos::OpenMP, double> {};
+struct OpenMP_float : tumbler::test::Config<Kokkos::OpenMP, float> {};
+#endif
+#ifdef KOKKOS_ENABLE_CUDA
+struct Cuda_double : tumbler::test::Config<Kokkos::Cuda, double> {};
+struct Cuda_float : tumbler::test::Config<Kokkos::Cuda, float> {};
+#endif
+
 namespace tumbler::test {
 #if defined(KOKKOS_ENABLE_SERIAL) && defined(KOKKOS_ENABLE_OPENMP) && defined(KOKKOS_ENABLE_CUDA)
-using Backends = ::testing::Types<Kokkos::Serial, Kokkos::OpenMP, Kokkos::Cuda>;
-using DoubleConfigs = ::testing::Types<Config<Kokkos::Serial, double>, Config<Kokkos::OpenMP, double>, Config<Kokkos::Cuda, double>>;
-using AllConfigs = ::testing::Types<Config<Kokkos::Serial, double>, Config<Kokkos::OpenMP, double>, Config<Kokkos::Cuda, double>,
-                                    Config<Kokkos::Serial, float>, Config<Kokkos::OpenMP, float>, Config<Kokkos::Cuda, float>>;
+using DoubleConfigs = ::testing::Types<Serial_double, OpenMP_double, Cuda_double>;
+using AllConfigs = ::testing::Types<Serial_double, OpenMP_double, Cuda_double, Serial_float, OpenMP_float, Cuda_float>;
 #elif defined(KOKKOS_ENABLE_SERIAL) && defined(KOKKOS_ENABLE_OPENMP)
-using Backends = ::testing::Types<Kokkos::Serial, Kokkos::OpenMP>;
-using DoubleConfigs = ::testing::Types<Config<Kokkos::Serial, double>, Config<Kokkos::OpenMP, double>>;
-using AllConfigs = ::testing::Types<Config<Kokkos::Serial, double>, Config<Kokkos::OpenMP, double>,
-                                    Config<Kokkos::Serial, float>, Config<Kokkos::OpenMP, float>>;
+using DoubleConfigs = ::testing::Types<Serial_double, OpenMP_double>;
+using AllConfigs = ::testing::Types<Serial_double, OpenMP_double, Serial_float, OpenMP_float>;
 #elif defined(KOKKOS_ENABLE_SERIAL)
-using Backends = ::testing::Types<Kokkos::Serial>;
-using DoubleConfigs = ::testing::Types<Config<Kokkos::Serial, double>>;
-using AllConfigs = ::testing::Types<Config<Kokkos::Serial, double>, Config<Kokkos::Serial, float>>;
+using DoubleConfigs = ::testing::Types<Serial_double>;
+using AllConfigs = ::testing::Types<Serial_double, Serial_float>;
 #else
 #error "Tumbler's tests need at least the Serial backend"
 #endif

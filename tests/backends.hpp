@@ -29,18 +29,6 @@ template <> constexpr const char* backend_name<Kokkos::Cuda>() { return "Cuda"; 
 
 template <class Real> constexpr const char* real_name() { return sizeof(Real) == 8 ? "double" : "float"; }
 
-struct ConfigName {
-  template <class C>
-  static std::string GetName(int) {
-    return std::string(backend_name<typename C::execution_space>()) + "_" + real_name<typename C::real_type>();
-  }
-};
-struct BackendName {
-  template <class E>
-  static std::string GetName(int) { return backend_name<E>(); }
-};
-
-
 }  // namespace tumbler::test
 
 // Type lists, built from the enabled backends.

@@ -9,7 +9,7 @@ namespace {
 
 template <class C>
 class VecQuat : public ::testing::Test {};
-TYPED_TEST_SUITE(VecQuat, test::AllConfigs, test::ConfigName);
+TYPED_TEST_SUITE(VecQuat, test::AllConfigs);
 
 TYPED_TEST(VecQuat, RotationMatchesAxisAngleAndPreservesLength) {
   using Exec = typename TypeParam::execution_space;
