@@ -31,6 +31,12 @@ struct RunState {
   double next_checkpoint_time = 0;
   std::int64_t newton_fallbacks = 0;  // superquadric contacts that fell back to the robust path
   HostParticles particles;
+  // Positions at the last neighbour-list build (N x 3, row-major, particle order as in
+  // `particles`): resume rebuilds the very same list, so a resumed run on Serial is bitwise
+  // identical to an uninterrupted one.
+  std::vector<double> build_positions;
+  std::vector<double> forces;   // N x 3 force at the end of the last step (velocity Verlet needs it)
+  std::vector<double> torques;  // N x 3
   HostContactHistory history;
   std::string scene_text;           // the scene the run was started with (checked on resume)
   std::string precision;            // "double" or "float"
