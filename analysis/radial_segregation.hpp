@@ -1,0 +1,37 @@
+// Radial segregation index over the cross-section, thesis eq. 4.2 (its denominator corrected):
+//   Delta = (1/A) int int |c - gamma C| / (c + gamma C) r dr dtheta,
+// c, C the number densities of small and large particles, gamma = N_small / N_large.
+// Discretised on polar cells of equal area (ring edges r_i = R sqrt(i / radial_bins), equal
+// angular sectors), every axial position projected together; A is the area of the cells that
+// hold at least one small or large particle, so Delta is the mean of |n_s - gamma n_l| /
+// (n_s + gamma n_l) over those cells. 1 when every cell is pure; about
+// sqrt(2/pi) sqrt(1 + gamma) / (2 sqrt(n_s)) for a random mixture with n_s small particles per
+// cell (the Poisson floor: use cells holding many particles).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "analysis/drum_frame.hpp"
+
+namespace tumbler::analysis {
+
+struct RadialSegregationOptions {
+  int radial_bins = 8;    // equal-area rings
+  int angular_bins = 16;  // sectors, the first starting at +e_x
+};
+
+struct RadialSegregation {
+  double index;            // Delta; NaN without small or without large particles
+  double filled_area = 0;  // A (m^2)
+  int filled_cells = 0;
+  double gamma = 0;        // N_small / N_large
+};
+
+// Particles beyond the wall (r > R) count in the outer ring.
+RadialSegregation radial_segregation_index(const std::vector<Vec3d>& positions,
+                                           const std::vector<std::int32_t>& species, int small_species,
+                                           int large_species, const DrumGeometry& drum, const Vec3d& gravity,
+                                           const RadialSegregationOptions& options = {});
+
+}  // namespace tumbler::analysis

@@ -1,0 +1,101 @@
+// Tests analysis/axial_segregation.hpp (thesis eq. 4.1) on configurations with known answers.
+#include "analysis/axial_segregation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/error.hpp"
+#include "synthetic_beds.hpp"
+
+using namespace tumbler;
+using namespace tumbler::analysis;
+
+namespace {
+DrumGeometry drum() { return DrumGeometry{{0.1, -0.2, 0.3}, {0, 1, 0}, 0.05, 0.4}; }
+const DrumFrame kFrame(drum(), {0, 0, -9.81});
+}  // namespace
+
+// Uniform random mixture: n_k ~ Poisson(lambda = N_s/M) (binomial, nearly), so
+// E|n_k/lambda - 1| = sqrt(2/(pi lambda)) and E[Delta] = sqrt(2M/(pi N_s)) = 0.056 here.
+// Delta is a mean of M = 100 such terms, its relative spread ~ 0.76/sqrt(100) = 8 %, so the
+// band [E/3, 3E] is > 8 standard deviations wide on each side: a fixed seed never flakes.
+TEST(AxialSegregation, UniformMixtureWithinPoissonBound) {
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> z(0, drum().length);
+  const int ns = 20000, nl = 2500, M = 100;
+  std::vector<Vec3d> p;
+  std::vector<std::int32_t> s;
+  for (int i = 0; i < ns + nl; ++i) {
+    const auto xy = synth::uniform_in_disc(rng, drum().radius);
+    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
+    s.push_back(i < ns ? 0 : 1);
+  }
+  const AxialSegregation a = axial_segregation(p, s, 0, drum(), M);
+  const double expected = std::sqrt(2.0 * M / (M_PI * ns));
+  EXPECT_LT(a.ratio, 3 * expected);
+  EXPECT_GT(a.ratio, expected / 3);
+  EXPECT_NEAR(a.mean_small_per_length, ns / drum().length, 1e-9);
+}
+
+// Small particles only in every other band of 10 bins, equally many per occupied bin: half
+// the bins hold 2 C_s, half hold 0, so Delta = (1/2)(1) + (1/2)(1) = 1 exactly (to rounding).
+TEST(AxialSegregation, AlternatingPureBandsGiveOne) {
+  const int M = 100;
+  const double l = drum().length;
+  std::vector<Vec3d> p;
+  std::vector<std::int32_t> s;
+  for (int k = 0; k < M; ++k) {
+    const bool small_band = (k / 10) % 2 == 0;
+    for (int j = 0; j < 7; ++j) {
+      p.push_back(synth::world_point(kFrame, (k + (j + 0.5) / 7) * l / M, 0.01, -0.02));
+      s.push_back(small_band ? 0 : 1);
+    }
+  }
+  EXPECT_NEAR(axial_segregation(p, s, 0, drum(), M).ratio, 1.0, 1e-12);
+  // Swapping the roles: the large particles' bands are pure too.
+  EXPECT_NEAR(axial_segregation(p, s, 1, drum(), M).ratio, 1.0, 1e-12);
+}
+
+// Hand-computed: M = 4, small counts (2, 0, 1, 1), N_s = 4: terms |n M/N_s - 1| = 1, 1, 0, 0,
+// Delta = 2/4. Every small particle in one bin: Delta = 2 (1 - 1/M), the maximum.
+TEST(AxialSegregation, HandComputedAndMaximum) {
+  const double l = drum().length;
+  std::vector<Vec3d> p;
+  std::vector<std::int32_t> s;
+  for (double zf : {0.1, 0.2, 0.6, 0.9}) {
+    p.push_back(synth::world_point(kFrame, zf * l, 0, 0));
+    s.push_back(0);
+  }
+  p.push_back(synth::world_point(kFrame, 0.3 * l, 0, 0));  // large: ignored
+  s.push_back(1);
+  EXPECT_NEAR(axial_segregation(p, s, 0, drum(), 4).ratio, 0.5, 1e-12);
+  EXPECT_NEAR(axial_segregation(p, s, 0, drum(), 1).ratio, 0.0, 1e-12);
+  std::vector<Vec3d> q(50, synth::world_point(kFrame, 0.55 * l, 0, 0));
+  std::vector<std::int32_t> t(50, 0);
+  EXPECT_NEAR(axial_segregation(q, t, 0, drum(), 10).ratio, 2 * (1 - 0.1), 1e-12);
+}
+
+// Particles overlapping an end plate (axial slightly < 0 or > l) count in the end bins.
+TEST(AxialSegregation, ParticlesBeyondEndPlatesCountInEndBins) {
+  const double l = drum().length;
+  std::vector<Vec3d> p{synth::world_point(kFrame, -0.001, 0, 0), synth::world_point(kFrame, l + 0.001, 0, 0)};
+  std::vector<std::int32_t> s{0, 0};
+  const AxialSegregation a = axial_segregation(p, s, 0, drum(), 2);
+  EXPECT_NEAR(a.ratio, 0.0, 1e-12);
+  EXPECT_NEAR(a.small_per_length[0], 1 / (l / 2), 1e-9);
+  const auto c = axial_bin_centers(drum(), 4);
+  EXPECT_NEAR(c[0], l / 8, 1e-15);
+  EXPECT_NEAR(c[3], 7 * l / 8, 1e-15);
+}
+
+TEST(AxialSegregation, NoSmallParticlesIsNaNAndBadInputThrows) {
+  std::vector<Vec3d> p{{0, 0, 0}};
+  std::vector<std::int32_t> s{1};
+  EXPECT_TRUE(std::isnan(axial_segregation(p, s, 0, drum(), 10).ratio));
+  EXPECT_THROW(axial_segregation(p, s, 0, drum(), 0), Error);
+  DrumGeometry bad = drum();
+  bad.length = 0;
+  EXPECT_THROW(axial_segregation(p, s, 0, bad, 10), Error);
+}
