@@ -5,6 +5,8 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -38,7 +40,13 @@ class Analyze : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
-  void TearDown() override { fs::remove_all(dir_); }
+  // TUMBLER_KEEP_TEST_OUTPUT=1 keeps the run folder (to look at the plots).
+  void TearDown() override {
+    if (std::getenv("TUMBLER_KEEP_TEST_OUTPUT"))
+      std::printf("kept %s\n", dir_.c_str());
+    else
+      fs::remove_all(dir_);
+  }
   fs::path dir_;
 };
 

@@ -1,0 +1,152 @@
+// Uniform-grid binning: a cell index per particle and a counting sort (parallel scan) that groups
+// particles by cell. Cells are at least `cell_size` wide; within a cell particles are ordered by
+// index, so the result is deterministic on every backend.
+#pragma once
+
+#include <Kokkos_Core.hpp>
+
+#include "core/vec3.hpp"
+#include "kernels/domain.hpp"
+
+namespace tumbler {
+
+template <class Real, class Exec>
+struct CellGrid {
+  using mem = typename Exec::memory_space;
+  Real origin[3] = {0, 0, 0};
+  Real cell[3] = {1, 1, 1};  // cell edge per direction
+  int dims[3] = {1, 1, 1};
+  bool periodic[3] = {false, false, false};
+  Kokkos::View<int*, mem> cell_of;     // (N) cell index of each particle
+  Kokkos::View<int*, mem> offsets;     // (ncells + 1) start of each cell in `sorted`
+  Kokkos::View<int*, mem> sorted;      // (N) particle indices grouped by cell
+  int ncells() const { return dims[0] * dims[1] * dims[2]; }
+
+  KOKKOS_INLINE_FUNCTION int coord(int d, Real xd) const {
+    int c = int(kmath::floor((xd - origin[d]) / cell[d]));
+    if (periodic[d]) { c %= dims[d]; if (c < 0) c += dims[d]; }
+    return c < 0 ? 0 : (c >= dims[d] ? dims[d] - 1 : c);  // outliers join the edge cells
+  }
+  KOKKOS_INLINE_FUNCTION int index(int cx, int cy, int cz) const { return (cz * dims[1] + cy) * dims[0] + cx; }
+};
+
+namespace detail {
+template <class Real>
+struct MinMax3 {
+  Real lo[3], hi[3];
+  KOKKOS_INLINE_FUNCTION MinMax3() {
+    for (int d = 0; d < 3; ++d) { lo[d] = Kokkos::reduction_identity<Real>::min(); hi[d] = Kokkos::reduction_identity<Real>::max(); }
+  }
+  KOKKOS_INLINE_FUNCTION MinMax3& operator+=(const MinMax3& o) {
+    for (int d = 0; d < 3; ++d) { lo[d] = tmin(lo[d], o.lo[d]); hi[d] = tmax(hi[d], o.hi[d]); }
+    return *this;
+  }
+  // Kokkos 3.4 joins reductions through volatile references.
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile MinMax3& o) volatile {
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = o.lo[d] < lo[d] ? o.lo[d] : lo[d];
+      hi[d] = hi[d] < o.hi[d] ? o.hi[d] : hi[d];
+    }
+  }
+};
+}  // namespace detail
+}  // namespace tumbler
+
+namespace Kokkos {
+template <class Real>
+struct reduction_identity<tumbler::detail::MinMax3<Real>> {
+  KOKKOS_FORCEINLINE_FUNCTION static tumbler::detail::MinMax3<Real> sum() { return {}; }
+};
+}  // namespace Kokkos
+
+namespace tumbler {
+
+// Bounding box of the first n positions.
+template <class Real, class Exec, class XView>
+detail::MinMax3<Real> bounding_box(const XView& x, int n) {
+  detail::MinMax3<Real> box;
+  Kokkos::parallel_reduce(
+      "tumbler::bounding_box", Kokkos::RangePolicy<Exec>(0, n),
+      KOKKOS_LAMBDA(int i, detail::MinMax3<Real>& b) {
+        for (int d = 0; d < 3; ++d) { b.lo[d] = tmin(b.lo[d], Real(x(i, d))); b.hi[d] = tmax(b.hi[d], Real(x(i, d))); }
+      },
+      Kokkos::Sum<detail::MinMax3<Real>>(box));
+  return box;
+}
+
+// Bins n particles. Open directions span the particles' bounding box; periodic directions span
+// the domain with at least 3 cells (so the 27-cell stencil never visits a cell twice).
+// max_cells caps the grid (a particle far away must not make it huge): cells grow instead.
+template <class Real, class Exec, class XView>
+void bin_particles(const XView& x, int n, Real cell_size, const Domain<Real>& dom, CellGrid<Real, Exec>& g,
+                   long max_cells = -1) {
+  using mem = typename Exec::memory_space;
+  const auto box = bounding_box<Real, Exec>(x, n);
+  if (max_cells < 0) max_cells = 8L * (n > 0 ? n : 1) + 27;
+  for (int d = 0; d < 3; ++d) {
+    g.periodic[d] = dom.periodic[d];
+    if (dom.periodic[d]) {
+      const Real L = dom.length(d);
+      g.origin[d] = dom.lo[d];
+      int m = int(L / cell_size);
+      g.dims[d] = m < 3 ? 3 : m;
+      g.cell[d] = L / Real(g.dims[d]);
+    } else {
+      const Real lo = n > 0 ? box.lo[d] : Real(0), hi = n > 0 ? box.hi[d] : Real(0);
+      g.origin[d] = lo - Real(0.5) * cell_size;
+      const Real extent = hi - lo + cell_size;
+      g.dims[d] = int(kmath::ceil(extent / cell_size));
+      if (g.dims[d] < 1) g.dims[d] = 1;
+      g.cell[d] = cell_size;
+    }
+  }
+  // Coarsen open directions until the grid fits the cap.
+  while (long(g.dims[0]) * g.dims[1] * g.dims[2] > max_cells) {
+    int d = 0;
+    for (int k = 1; k < 3; ++k) if (!g.periodic[k] && g.dims[k] > g.dims[d]) d = k;
+    if (g.periodic[d] || g.dims[d] <= 1) break;
+    g.dims[d] = (g.dims[d] + 1) / 2;
+    g.cell[d] *= Real(2);
+  }
+  const int nc = g.ncells();
+  if (int(g.cell_of.extent(0)) < n) g.cell_of = Kokkos::View<int*, mem>("cell_of", n);
+  if (int(g.sorted.extent(0)) < n) g.sorted = Kokkos::View<int*, mem>("cell_sorted", n);
+  if (int(g.offsets.extent(0)) < nc + 1) g.offsets = Kokkos::View<int*, mem>("cell_offsets", nc + 1);
+  auto cell_of = g.cell_of;
+  auto sorted = g.sorted;
+  auto offsets = g.offsets;
+  const CellGrid<Real, Exec> grid = g;
+  Kokkos::View<int*, mem> counts("cell_counts", nc + 1);
+  Kokkos::parallel_for(
+      "tumbler::bin_count", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+        const int c = grid.index(grid.coord(0, x(i, 0)), grid.coord(1, x(i, 1)), grid.coord(2, x(i, 2)));
+        cell_of(i) = c;
+        Kokkos::atomic_add(&counts(c), 1);
+      });
+  Kokkos::parallel_scan(
+      "tumbler::bin_scan", Kokkos::RangePolicy<Exec>(0, nc + 1), KOKKOS_LAMBDA(int c, int& acc, bool final) {
+        const int k = counts(c);
+        if (final) offsets(c) = acc;
+        acc += k;
+      });
+  Kokkos::deep_copy(counts, 0);
+  Kokkos::parallel_for(
+      "tumbler::bin_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+        const int c = cell_of(i);
+        const int slot = Kokkos::atomic_fetch_add(&counts(c), 1);
+        sorted(offsets(c) + slot) = i;
+      });
+  // Deterministic order inside each cell (cells hold a handful of particles: insertion sort).
+  Kokkos::parallel_for(
+      "tumbler::bin_order", Kokkos::RangePolicy<Exec>(0, nc), KOKKOS_LAMBDA(int c) {
+        const int b = offsets(c), e = offsets(c + 1);
+        for (int k = b + 1; k < e; ++k) {
+          const int v = sorted(k);
+          int m = k - 1;
+          while (m >= b && sorted(m) > v) { sorted(m + 1) = sorted(m); --m; }
+          sorted(m + 1) = v;
+        }
+      });
+}
+
+}  // namespace tumbler

@@ -1,0 +1,116 @@
+// The pair and wall contact evaluators: load a pair's data from Views, call the shape's contact
+// geometry and the Hertz–Mindlin model, return forces. Accumulation strategies live in
+// kernels/force_accumulation.hpp; these functors know nothing of how sums are formed.
+#pragma once
+
+#include "core/particles.hpp"
+#include "core/quat.hpp"
+#include "kernels/contact_params.hpp"
+#include "kernels/domain.hpp"
+#include "kernels/hertz_mindlin.hpp"
+#include "kernels/walls.hpp"
+
+namespace tumbler {
+
+template <class Real>
+struct PairForce {
+  Vec3<Real> force_i;   // force on i (the partner gets −force_i)
+  Vec3<Real> torque_i;  // torque on i
+  Vec3<Real> torque_j;  // torque on j
+  Real overlap_ratio;   // overlap / smaller bounding radius (for the guard), 0 if apart
+  bool touching;
+};
+
+// Statistics of one force evaluation, reduced over pairs and walls.
+template <class Real>
+struct ContactStats {
+  int contacts = 0;
+  Real max_overlap_ratio = 0;
+  int worst_pair_first = -1;  // index of the particle with the largest overlap ratio
+  KOKKOS_INLINE_FUNCTION ContactStats& operator+=(const ContactStats& o) {
+    contacts += o.contacts;
+    if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
+    return *this;
+  }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile ContactStats& o) volatile {
+    contacts += o.contacts;
+    if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
+  }
+};
+
+}  // namespace tumbler
+
+namespace Kokkos {
+template <class Real>
+struct reduction_identity<tumbler::ContactStats<Real>> {
+  KOKKOS_FORCEINLINE_FUNCTION static tumbler::ContactStats<Real> sum() { return {}; }
+};
+}  // namespace Kokkos
+
+namespace tumbler {
+
+// Sphere–sphere contact with tangential history xi (3 reals).
+template <class Real, class Exec>
+struct SphereContact {
+  using mem = typename Exec::memory_space;
+  Kokkos::View<const Real* [3], mem> x, v, omega;
+  Kokkos::View<const int*, mem> species;
+  Kokkos::View<const SpeciesParams<Real>*, mem> sp;
+  Kokkos::View<const PairParams<Real>**, mem> pp;
+  Domain<Real> domain;
+  Real dt;
+
+  KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(int i, int j, Vec3<Real>& xi) const {
+    PairForce<Real> out{{}, {}, {}, Real(0), false};
+    const SpeciesParams<Real>& si = sp(species(i));
+    const SpeciesParams<Real>& sj = sp(species(j));
+    const Vec3<Real> d = domain.separation(load3<Real>(x, i), load3<Real>(x, j));
+    const Real dist2 = norm2(d);
+    const Real rsum = si.radius + sj.radius;
+    if (dist2 >= rsum * rsum) { xi = Vec3<Real>{}; return out; }  // contact open: reset the spring
+    const Real dist = kmath::sqrt(dist2);
+    const Real overlap = rsum - dist;
+    const Vec3<Real> n = dist > Real(0) ? d / dist : Vec3<Real>{0, 0, 1};  // coincident centres: any direction
+    const Real r_eff = si.radius * sj.radius / rsum;
+    const Real m_eff = si.mass * sj.mass / (si.mass + sj.mass);
+    // Lever arms to the contact point, which sits inside the overlap zone.
+    const Vec3<Real> arm_i = -(si.radius - Real(0.5) * overlap) * n;
+    const Vec3<Real> arm_j = (sj.radius - Real(0.5) * overlap) * n;
+    const Vec3<Real> wi = load3<Real>(omega, i), wj = load3<Real>(omega, j);
+    const Vec3<Real> v_rel = load3<Real>(v, i) + cross(wi, arm_i) - load3<Real>(v, j) - cross(wj, arm_j);
+    const PairParams<Real>& p = pp(si.material, sj.material);
+    const HertzForce<Real> h = hertz_mindlin(p, overlap, r_eff, m_eff, n, v_rel, xi, dt);
+    out.force_i = h.force;
+    out.torque_i = cross(arm_i, h.force);
+    out.torque_j = cross(arm_j, -h.force);
+    if (p.rolling_friction > Real(0)) {
+      const Vec3<Real> tr = rolling_torque(p.rolling_friction, r_eff, h.normal_force, wi - wj);
+      out.torque_i += tr;
+      out.torque_j -= tr;
+    }
+    out.overlap_ratio = overlap / tmin(si.radius, sj.radius);
+    out.touching = true;
+    return out;
+  }
+};
+
+// Force of a wall on a particle from a WallTouch (any shape): Hertz–Mindlin with the wall's
+// material, R* = radius of the particle's curvature at the contact, m* = m.
+template <class Real>
+KOKKOS_INLINE_FUNCTION PairForce<Real> wall_force(const WallTouch<Real>& t, const Vec3<Real>& xp, const Vec3<Real>& vp,
+                                                  const Vec3<Real>& wp, const Vec3<Real>& wall_velocity, Real r_eff,
+                                                  Real mass, const PairParams<Real>& p, Vec3<Real>& xi, Real dt) {
+  PairForce<Real> out{{}, {}, {}, Real(0), false};
+  if (t.overlap <= Real(0)) { xi = Vec3<Real>{}; return out; }
+  const Vec3<Real> contact = t.point + (Real(0.5) * t.overlap) * t.normal;
+  const Vec3<Real> arm = contact - xp;
+  const Vec3<Real> v_rel = vp + cross(wp, arm) - wall_velocity;
+  const HertzForce<Real> h = hertz_mindlin(p, t.overlap, r_eff, mass, t.normal, v_rel, xi, dt);
+  out.force_i = h.force;
+  out.torque_i = cross(arm, h.force);
+  if (p.rolling_friction > Real(0)) out.torque_i += rolling_torque(p.rolling_friction, r_eff, h.normal_force, wp);
+  out.touching = true;
+  return out;
+}
+
+}  // namespace tumbler

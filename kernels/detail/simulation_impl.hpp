@@ -1,0 +1,578 @@
+// Implementation of kernels/simulation.hpp (included from it).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <utility>
+
+namespace tumbler {
+
+namespace detail {
+template <class Real>
+inline Vec3<Real> to_vec(const Vec3d& a) { return {Real(a[0]), Real(a[1]), Real(a[2])}; }
+}  // namespace detail
+
+template <class Real, class Exec, bool HasSQ>
+Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
+  tables_ = build_model_tables(scene_);
+  dt_ = Real(scene_.simulation.dt);
+  gravity_ = detail::to_vec<Real>(scene_.simulation.gravity);
+  rng_.state = scene_.simulation.seed;
+
+  const std::size_t ns = tables_.species.size();
+  species_ = Kokkos::View<SpeciesParams<Real>*, mem>("species", ns);
+  auto hs = Kokkos::create_mirror_view(species_);
+  double rmin = 1e300;
+  for (std::size_t k = 0; k < ns; ++k) {
+    const auto& s = tables_.species[k];
+    SpeciesParams<Real> r;
+    r.shape = s.shape; r.material = s.material; r.radius = Real(s.radius);
+    r.a = Real(s.a); r.b = Real(s.b); r.c = Real(s.c); r.n1 = Real(s.n1); r.n2 = Real(s.n2);
+    r.mass = Real(s.mass); r.inv_mass = Real(s.inv_mass);
+    for (int d = 0; d < 3; ++d) { r.inertia[d] = Real(s.inertia[d]); r.inv_inertia[d] = Real(s.inv_inertia[d]); }
+    hs(k) = r;
+    max_bounding_radius_ = std::max<Real>(max_bounding_radius_, r.radius);
+    rmin = std::min(rmin, std::min(s.a, std::min(s.b, s.c)));
+    if (!HasSQ && s.shape == kSuperquadric)
+      throw Error(scene_.source_path, "species '" + tables_.species_names[k] + "' is a superquadric but the engine was built for spheres only");
+  }
+  Kokkos::deep_copy(species_, hs);
+  const std::size_t nm = tables_.pairs.size();
+  pairs_ = Kokkos::View<PairParams<Real>**, mem>("pairs", nm, nm);
+  auto hp = Kokkos::create_mirror_view(pairs_);
+  for (std::size_t a = 0; a < nm; ++a)
+    for (std::size_t b = 0; b < nm; ++b) {
+      const auto& q = tables_.pairs[a][b];
+      hp(a, b) = PairParams<Real>{Real(q.youngs_star), Real(q.shear_star), Real(q.beta), Real(q.friction), Real(q.rolling_friction)};
+    }
+  Kokkos::deep_copy(pairs_, hp);
+
+  skin_ = scene_.numerics.skin > 0 ? Real(scene_.numerics.skin) : Real(0.2 * rmin);
+  cell_size_ = Real(2) * max_bounding_radius_ + skin_;
+
+  // Walls: drum mantle and end plates first (history slots 0..2), then planes.
+  nplanes_ = int(scene_.planes.size());
+  planes_ = Kokkos::View<PlaneWall<Real>*, mem>("planes", std::max(1, nplanes_));
+  auto hpl = Kokkos::create_mirror_view(planes_);
+  for (int k = 0; k < nplanes_; ++k) {
+    const auto& ps = scene_.planes[k];
+    PlaneWall<Real> w;
+    w.point = detail::to_vec<Real>(ps.point);
+    w.normal = normalized(detail::to_vec<Real>(ps.normal));
+    w.finite = ps.finite;
+    if (ps.finite) {
+      w.u = normalized(detail::to_vec<Real>(ps.u_axis) - dot(detail::to_vec<Real>(ps.u_axis), w.normal) * w.normal);
+      w.v = cross(w.normal, w.u);
+      w.half_u = Real(ps.half_length_u); w.half_v = Real(ps.half_length_v);
+    }
+    w.material = scene_.material_index(ps.material);
+    if (w.material < 0) throw Error(scene_.source_path, "plane '" + ps.name + "' uses unknown material '" + ps.material + "'");
+    hpl(k) = w;
+  }
+  Kokkos::deep_copy(planes_, hpl);
+  has_drum_ = scene_.drum.enabled;
+  if (has_drum_) {
+    const auto& d = scene_.drum;
+    drum_.center = detail::to_vec<Real>(d.center);
+    drum_.axis = normalized(detail::to_vec<Real>(d.axis));
+    drum_.radius = Real(d.radius);
+    drum_.half_length = Real(0.5 * d.length);
+    drum_.end_plates = d.end_plates;
+    drum_.mantle_material = scene_.material_index(d.mantle_material);
+    drum_.end_material = scene_.material_index(d.end_material);
+    if (drum_.mantle_material < 0 || drum_.end_material < 0)
+      throw Error(scene_.source_path, "drum uses an unknown material ('" + d.mantle_material + "', '" + d.end_material + "')");
+  }
+  nwalls_ = (has_drum_ ? 3 : 0) + nplanes_;
+  acc_.mode = scene_.numerics.accumulation;
+  set_accumulation(acc_.mode);
+
+  // Insertion plan.
+  std::vector<double> masses;
+  for (const auto& s : tables_.species) masses.push_back(s.mass);
+  to_insert_ = species_counts(scene_, masses);
+  inserted_per_species_.assign(ns, 0);
+  total_to_insert_ = 0;
+  for (auto c : to_insert_) total_to_insert_ += c;
+  ensure_capacity(std::size_t(std::max<std::int64_t>(total_to_insert_, 16)));
+  update_drum(0.0);
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::set_accumulation(Accumulation a) {
+  if (a == Accumulation::Auto) {
+    // Measured defaults (docs/performance.md): plain half list on Serial, full list on OpenMP
+    // (no atomics, deterministic), atomics on GPUs.
+#ifdef KOKKOS_ENABLE_CUDA
+    a = std::is_same<Exec, Kokkos::Cuda>::value ? Accumulation::HalfAtomic : Accumulation::Full;
+#else
+    a = exec_is_serial<Exec>() ? Accumulation::HalfAtomic : Accumulation::Full;
+#endif
+  }
+  if (a != acc_.mode) force_rebuild_ = true;
+  acc_.mode = a;
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::ensure_capacity(std::size_t n) {
+  if (n <= p_.capacity && x_build_.extent(0) >= p_.capacity) return;
+  p_.reserve(n);
+  Kokkos::resize(x_build_, p_.capacity);
+  const int wcols = std::max(1, 3 * nwalls_);
+  if (wall_hist_.extent(0) == 0) wall_hist_ = Kokkos::View<Real**, mem>("wall_history", p_.capacity, wcols);
+  else Kokkos::resize(wall_hist_, p_.capacity, wcols);
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::update_drum(double t) {
+  drum_omega_now_ = (has_drum_ && t >= scene_.drum.start_time) ? scene_.drum.angular_velocity : 0.0;
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::append_particles(const std::vector<PlacedParticle>& placed,
+                                                      const std::vector<Vec3<double>>& vel) {
+  const std::size_t n0 = p_.size, n1 = n0 + placed.size();
+  ensure_capacity(n1);
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.x);
+  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.v);
+  auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.omega);
+  auto hq = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.q);
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.species);
+  auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.id);
+  auto hf = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.f);
+  auto ht = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.torque);
+  auto hwh = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), wall_hist_);
+  for (std::size_t k = 0; k < placed.size(); ++k) {
+    const std::size_t i = n0 + k;
+    for (int d = 0; d < 3; ++d) {
+      hx(i, d) = Real(placed[k].x[d]); hv(i, d) = Real(vel[k][d]); hw(i, d) = 0; hf(i, d) = 0; ht(i, d) = 0;
+    }
+    hq(i, 0) = 1; hq(i, 1) = 0; hq(i, 2) = 0; hq(i, 3) = 0;
+    hs(i) = placed[k].species;
+    hid(i) = next_id_++;
+    for (std::size_t c = 0; c < hwh.extent(1); ++c) hwh(i, c) = 0;
+    // Gravity acts from the first half-step on.
+    const auto& sp = tables_.species[placed[k].species];
+    for (int d = 0; d < 3; ++d) hf(i, d) = Real(sp.mass * scene_.simulation.gravity[d]);
+  }
+  Kokkos::deep_copy(p_.x, hx); Kokkos::deep_copy(p_.v, hv); Kokkos::deep_copy(p_.omega, hw);
+  Kokkos::deep_copy(p_.q, hq); Kokkos::deep_copy(p_.species, hs); Kokkos::deep_copy(p_.id, hid);
+  Kokkos::deep_copy(p_.f, hf); Kokkos::deep_copy(p_.torque, ht); Kokkos::deep_copy(wall_hist_, hwh);
+  p_.size = n1;
+  force_rebuild_ = true;
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::add_particle(int species, const Vec3<double>& x, const Vec3<double>& v,
+                                                  const Vec3<double>& omega, const Quat<double>& q) {
+  if (species < 0 || species >= int(tables_.species.size())) throw Error("add_particle", "species index out of range");
+  append_particles({PlacedParticle{{x.x, x.y, x.z}, species}}, {v});
+  auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.omega);
+  auto hq = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.q);
+  const std::size_t i = p_.size - 1;
+  hw(i, 0) = Real(omega.x); hw(i, 1) = Real(omega.y); hw(i, 2) = Real(omega.z);
+  const Quat<double> qn = normalized(q);
+  hq(i, 0) = Real(qn.w); hq(i, 1) = Real(qn.x); hq(i, 2) = Real(qn.y); hq(i, 3) = Real(qn.z);
+  Kokkos::deep_copy(p_.omega, hw);
+  Kokkos::deep_copy(p_.q, hq);
+  inserted_per_species_[species] += 1;
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::insert_batch() {
+  if (inserted_ >= total_to_insert_) return;
+  const std::int64_t remaining = total_to_insert_ - inserted_;
+  const std::int64_t batch = scene_.insertion.batch_size > 0 ? std::min(scene_.insertion.batch_size, remaining) : remaining;
+  // Draw the batch's species from what is left, without replacement, so every batch is a mix.
+  std::vector<std::int64_t> left(to_insert_.size());
+  for (std::size_t k = 0; k < left.size(); ++k) left[k] = to_insert_[k] - inserted_per_species_[k];
+  std::vector<int> todo;
+  todo.reserve(std::size_t(batch));
+  std::int64_t pool = remaining;
+  for (std::int64_t m = 0; m < batch; ++m) {
+    std::int64_t pick = std::int64_t(rng_.uniform() * double(pool));
+    std::size_t k = 0;
+    while (pick >= left[k]) { pick -= left[k]; ++k; }
+    todo.push_back(int(k));
+    left[k] -= 1;
+    pool -= 1;
+  }
+  std::vector<std::array<double, 4>> existing;
+  if (p_.size > 0) {
+    auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.x);
+    auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.species);
+    existing.reserve(p_.size);
+    for (std::size_t i = 0; i < p_.size; ++i)
+      existing.push_back({double(hx(i, 0)), double(hx(i, 1)), double(hx(i, 2)), tables_.species[hs(i)].radius});
+  }
+  std::vector<double> radii;
+  for (const auto& s : tables_.species) radii.push_back(s.radius);
+  const auto placed = place_particles(scene_.insertion, todo, radii, existing, rng_, scene_.source_path + " [insertion]");
+  std::vector<Vec3<double>> vel(placed.size(), Vec3<double>{scene_.insertion.velocity[0], scene_.insertion.velocity[1], scene_.insertion.velocity[2]});
+  append_particles(placed, vel);
+  for (const auto& pp : placed) inserted_per_species_[pp.species] += 1;
+  inserted_ += std::int64_t(placed.size());
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::setup() {
+  insert_batch();
+  rebuild();
+  compute_forces(false);
+}
+
+struct BoundingRadius {};
+
+template <class Real, class Exec>
+struct RadiusOf {
+  Kokkos::View<const int*, typename Exec::memory_space> species;
+  Kokkos::View<const SpeciesParams<Real>*, typename Exec::memory_space> sp;
+  KOKKOS_INLINE_FUNCTION Real operator()(int i) const { return sp(species(i)).radius; }
+};
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::rebuild() {
+  const int n = int(p_.size);
+  // Periodic directions: map positions back into the box.
+  if (domain_.any_periodic()) {
+    auto x = p_.x;
+    const Domain<Real> dom = domain_;
+    Kokkos::parallel_for("tumbler::wrap", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+      store3(x, i, dom.wrap(load3<Real>(x, i)));
+    });
+  }
+  bin_particles(p_.x, n, cell_size_, domain_, grid_);
+  if (scene_.numerics.sort_particles && n > 1) {
+    // Reorder particles by cell for memory locality; ids travel with them.
+    auto perm = grid_.sorted;
+    auto permute3 = [&](Vec3View& v) {
+      Vec3View tmp(Kokkos::view_alloc(Kokkos::WithoutInitializing, "perm3"), p_.capacity);
+      auto src = v;
+      Kokkos::parallel_for("tumbler::permute3", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+        const int s = perm(i);
+        tmp(i, 0) = src(s, 0); tmp(i, 1) = src(s, 1); tmp(i, 2) = src(s, 2);
+      });
+      v = tmp;
+    };
+    permute3(p_.x); permute3(p_.v); permute3(p_.omega); permute3(p_.f); permute3(p_.torque);
+    {
+      typename ParticleStore<Real, Exec>::QuatView tmp(Kokkos::view_alloc(Kokkos::WithoutInitializing, "perm4"), p_.capacity);
+      auto src = p_.q;
+      Kokkos::parallel_for("tumbler::permute4", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+        const int s = perm(i);
+        for (int d = 0; d < 4; ++d) tmp(i, d) = src(s, d);
+      });
+      p_.q = tmp;
+    }
+    {
+      typename ParticleStore<Real, Exec>::IntView ts(Kokkos::view_alloc(Kokkos::WithoutInitializing, "perms"), p_.capacity);
+      typename ParticleStore<Real, Exec>::IdView ti(Kokkos::view_alloc(Kokkos::WithoutInitializing, "permi"), p_.capacity);
+      Kokkos::View<Real**, mem> tw(Kokkos::view_alloc(Kokkos::WithoutInitializing, "permw"), p_.capacity, wall_hist_.extent(1));
+      auto ss = p_.species; auto si = p_.id; auto sw = wall_hist_;
+      const int wc = int(wall_hist_.extent(1));
+      Kokkos::parallel_for("tumbler::permute_misc", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+        const int s = perm(i);
+        ts(i) = ss(s); ti(i) = si(s);
+        for (int c = 0; c < wc; ++c) tw(i, c) = sw(s, c);
+      });
+      p_.species = ts; p_.id = ti; wall_hist_ = tw;
+    }
+    bin_particles(p_.x, n, cell_size_, domain_, grid_);
+  }
+  std::swap(nl_, nl_prev_);
+  std::swap(hist_, hist_prev_);
+  const RadiusOf<Real, Exec> radius_of{p_.species, species_};
+  build_neighbor_list(p_.x, n, radius_of, skin_, domain_, grid_, !acc_.wants_full_list(), nl_);
+  carry_history(nl_prev_, hist_prev_, nl_, p_.id, next_id_, hist_);
+  Kokkos::deep_copy(Kokkos::subview(x_build_, std::make_pair(0, n), Kokkos::ALL()),
+                    Kokkos::subview(p_.x, std::make_pair(0, n), Kokkos::ALL()));
+  force_rebuild_ = false;
+  report_.rebuilds += 1;
+  report_.neighbor_pairs = nl_.pairs;
+}
+
+// Pair evaluator handed to the accumulation strategy: owns the tangential history per entry.
+template <class Real, class Exec>
+struct PairEval {
+  SphereContact<Real, Exec> sphere;
+  Kokkos::View<Real* [3], typename Exec::memory_space> hist;
+  KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(int i, int j, int k) const {
+    Vec3<Real> xi{hist(k, 0), hist(k, 1), hist(k, 2)};
+    const PairForce<Real> r = sphere(i, j, xi);
+    hist(k, 0) = xi.x; hist(k, 1) = xi.y; hist(k, 2) = xi.z;
+    return r;
+  }
+};
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
+  const int n = int(p_.size);
+  PairEval<Real, Exec> eval{SphereContact<Real, Exec>{p_.x, p_.v, p_.omega, p_.species, species_, pairs_, domain_, dt_}, hist_.values};
+  const ContactStats<Real> cs = acc_.accumulate(nl_, eval, p_.f, p_.torque);
+
+  // Per particle: gravity, walls, then (kick) the closing half-step of velocity Verlet.
+  auto x = p_.x; auto v = p_.v; auto w = p_.omega; auto f = p_.f; auto t = p_.torque; auto q = p_.q;
+  auto species = p_.species; auto sp = species_; auto pp = pairs_; auto planes = planes_; auto wh = wall_hist_;
+  const DrumWall<Real> drum = drum_;
+  const bool has_drum = has_drum_;
+  const int nplanes = nplanes_;
+  const Real omega_d = Real(drum_omega_now_);
+  const Vec3<Real> g = gravity_;
+  const Real dt = dt_, half = Real(0.5) * dt_;
+  struct Out { int wall_contacts; int nonfinite; };
+  int wall_contacts = 0, nonfinite = 0;
+  Kokkos::parallel_reduce(
+      "tumbler::walls_and_kick", Kokkos::RangePolicy<Exec>(0, n),
+      KOKKOS_LAMBDA(int i, int& wc, int& nf) {
+        const SpeciesParams<Real>& s = sp(species(i));
+        const Vec3<Real> xi = load3<Real>(x, i), vi = load3<Real>(v, i), wi = load3<Real>(w, i);
+        Vec3<Real> fi = load3<Real>(f, i) + s.mass * g;
+        Vec3<Real> ti = load3<Real>(t, i);
+        auto apply = [&](const WallTouch<Real>& touch, int slot, int material, const Vec3<Real>& wall_v) {
+          Vec3<Real> h{wh(i, 3 * slot), wh(i, 3 * slot + 1), wh(i, 3 * slot + 2)};
+          const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, s.radius, s.mass, pp(s.material, material), h, dt);
+          wh(i, 3 * slot) = h.x; wh(i, 3 * slot + 1) = h.y; wh(i, 3 * slot + 2) = h.z;
+          if (r.touching) { fi += r.force_i; ti += r.torque_i; wc += 1; }
+        };
+        if (has_drum) {
+          const WallTouch<Real> m = sphere_mantle(xi, s.radius, drum);
+          apply(m, 0, drum.mantle_material, m.overlap > Real(0) ? drum_velocity(drum, omega_d, m.point) : Vec3<Real>{});
+          if (drum.end_plates) {
+            for (int e = 0; e < 2; ++e) {
+              const WallTouch<Real> pt = sphere_plane(xi, s.radius, drum_end_plate(drum, e));
+              apply(pt, 1 + e, drum.end_material, pt.overlap > Real(0) ? drum_velocity(drum, omega_d, pt.point) : Vec3<Real>{});
+            }
+          }
+        }
+        for (int k = 0; k < nplanes; ++k) {
+          const WallTouch<Real> pt = sphere_plane(xi, s.radius, planes(k));
+          apply(pt, (has_drum ? 3 : 0) + k, planes(k).material, Vec3<Real>{});
+        }
+        store3(f, i, fi);
+        store3(t, i, ti);
+        if (kick) {
+          const Vec3<Real> vn = vi + (half * s.inv_mass) * fi;
+          // Spheres: isotropic inertia.
+          const Vec3<Real> wn = wi + (half * s.inv_inertia[0]) * ti;
+          store3(v, i, vn);
+          store3(w, i, wn);
+          if (!(kmath::isfinite(vn.x) && kmath::isfinite(vn.y) && kmath::isfinite(vn.z))) nf += 1;
+        }
+        (void)q;
+      },
+      wall_contacts, nonfinite);
+  report_.contacts = cs.contacts;
+  report_.wall_contacts = wall_contacts;
+  report_.nonfinite = nonfinite;
+  report_.max_overlap_ratio = double(cs.max_overlap_ratio);
+  report_.worst_particle_id = -1;
+  if (cs.worst_pair_first >= 0) {
+    auto hid = Kokkos::subview(p_.id, cs.worst_pair_first);
+    std::int64_t idv = 0;
+    Kokkos::deep_copy(idv, hid);
+    report_.worst_particle_id = idv;
+  }
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::initial_integrate() {
+  const int n = int(p_.size);
+  auto x = p_.x; auto v = p_.v; auto w = p_.omega; auto f = p_.f; auto t = p_.torque; auto xb = x_build_;
+  auto species = p_.species; auto sp = species_;
+  const Real dt = dt_, half = Real(0.5) * dt_;
+  const Domain<Real> dom = domain_;
+  Real max_disp2 = 0;
+  Kokkos::parallel_reduce(
+      "tumbler::initial_integrate", Kokkos::RangePolicy<Exec>(0, n),
+      KOKKOS_LAMBDA(int i, Real& m) {
+        const SpeciesParams<Real>& s = sp(species(i));
+        const Vec3<Real> vn = load3<Real>(v, i) + (half * s.inv_mass) * load3<Real>(f, i);
+        const Vec3<Real> xn = load3<Real>(x, i) + dt * vn;
+        store3(v, i, vn);
+        store3(x, i, xn);
+        store3(w, i, load3<Real>(w, i) + (half * s.inv_inertia[0]) * load3<Real>(t, i));
+        const Real d2 = norm2(dom.separation(xn, load3<Real>(xb, i)));
+        if (d2 > m) m = d2;
+      },
+      Kokkos::Max<Real>(max_disp2));
+  if (max_disp2 > Real(0.25) * skin_ * skin_) force_rebuild_ = true;
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::step() {
+  if (scene_.insertion.every_steps > 0 && step_ > 0 && step_ % scene_.insertion.every_steps == 0 && !insertion_done())
+    insert_batch();
+  initial_integrate();
+  time_ += double(dt_);
+  drum_angle_ += drum_omega_now_ * double(dt_);
+  update_drum(time_);
+  if (force_rebuild_) rebuild();
+  compute_forces(true);
+  ++step_;
+}
+
+template <class Real, class Exec, bool HasSQ>
+EnergyReport Simulation<Real, Exec, HasSQ>::energy() const {
+  const HostParticles h = host_particles();
+  EnergyReport e;
+  for (std::size_t i = 0; i < h.n; ++i) {
+    const auto& s = tables_.species[h.species(i)];
+    double v2 = 0;
+    for (int d = 0; d < 3; ++d) v2 += h.v(i, d) * h.v(i, d);
+    e.kinetic_translational += 0.5 * s.mass * v2;
+    const Quat<double> q{h.q(i, 0), h.q(i, 1), h.q(i, 2), h.q(i, 3)};
+    const Vec3<double> wb = rotate_inv(q, Vec3<double>{h.omega(i, 0), h.omega(i, 1), h.omega(i, 2)});
+    e.kinetic_rotational += 0.5 * (s.inertia[0] * wb.x * wb.x + s.inertia[1] * wb.y * wb.y + s.inertia[2] * wb.z * wb.z);
+    const Vec3<double> L = rotate(q, Vec3<double>{s.inertia[0] * wb.x, s.inertia[1] * wb.y, s.inertia[2] * wb.z});
+    const Vec3<double> x{h.x(i, 0), h.x(i, 1), h.x(i, 2)};
+    const Vec3<double> p{s.mass * h.v(i, 0), s.mass * h.v(i, 1), s.mass * h.v(i, 2)};
+    const Vec3<double> lx = cross(x, p) + L;
+    for (int d = 0; d < 3; ++d) {
+      e.potential_gravity -= s.mass * scene_.simulation.gravity[d] * x[d];
+      e.momentum[d] += p[d];
+      e.angular_momentum[d] += lx[d];
+    }
+  }
+  return e;
+}
+
+template <class Real, class Exec, bool HasSQ>
+HostParticles Simulation<Real, Exec, HasSQ>::host_particles() const {
+  HostParticles h;
+  const std::size_t n = p_.size;
+  h.allocate(n);
+  auto x = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.x);
+  auto v = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.v);
+  auto w = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.omega);
+  auto q = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.q);
+  auto s = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.species);
+  auto id = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.id);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int d = 0; d < 3; ++d) { h.x(i, d) = double(x(i, d)); h.v(i, d) = double(v(i, d)); h.omega(i, d) = double(w(i, d)); }
+    for (int d = 0; d < 4; ++d) h.q(i, d) = double(q(i, d));
+    h.species(i) = s(i);
+    h.id(i) = id(i);
+  }
+  return h;
+}
+
+template <class Real, class Exec, bool HasSQ>
+RunState Simulation<Real, Exec, HasSQ>::state() const {
+  RunState s;
+  s.step = step_;
+  s.time = time_;
+  s.drum_angle = drum_angle_;
+  s.next_id = next_id_;
+  s.inserted = inserted_;
+  s.inserted_per_species = inserted_per_species_;
+  s.rng_state = rng_.state;
+  s.particles = host_particles();
+  s.scene_text = scene_.source_text;
+  s.precision = sizeof(Real) == 8 ? "double" : "float";
+  const std::size_t n = p_.size;
+  auto xb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x_build_);
+  auto f = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.f);
+  auto t = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.torque);
+  s.build_positions.resize(3 * n);
+  s.forces.resize(3 * n);
+  s.torques.resize(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) {
+      s.build_positions[3 * i + d] = double(xb(i, d));
+      s.forces[3 * i + d] = double(f(i, d));
+      s.torques[3 * i + d] = double(t(i, d));
+    }
+  // Open contacts: pair springs from the list, wall springs per particle.
+  s.history.width = kHistoryWidth;
+  auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), nl_.offsets);
+  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.values);
+  auto hp = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.partner_id);
+  auto wh = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), wall_hist_);
+  for (std::size_t i = 0; i < std::size_t(nl_.n); ++i) {
+    for (int k = off(i); k < off(i + 1); ++k) {
+      bool any = false;
+      for (int c = 0; c < kHistoryWidth; ++c) any = any || hv(k, c) != Real(0);
+      if (!any) continue;
+      s.history.owner_id.push_back(s.particles.id(i));
+      s.history.partner_id.push_back(hp(k));
+      for (int c = 0; c < kHistoryWidth; ++c) s.history.values.push_back(double(hv(k, c)));
+    }
+    for (int wl = 0; wl < nwalls_; ++wl) {
+      bool any = false;
+      for (int c = 0; c < 3; ++c) any = any || wh(i, 3 * wl + c) != Real(0);
+      if (!any) continue;
+      s.history.owner_id.push_back(s.particles.id(i));
+      s.history.partner_id.push_back(-1 - wl);
+      for (int c = 0; c < kHistoryWidth; ++c) s.history.values.push_back(c < 3 ? double(wh(i, 3 * wl + c)) : 0.0);
+    }
+  }
+  return s;
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
+  const std::size_t n = s.particles.n;
+  if (s.history.width != 0 && s.history.width != kHistoryWidth)
+    throw Error("checkpoint", "contact history has " + std::to_string(s.history.width) + " values per contact",
+                std::to_string(kHistoryWidth) + " for this engine");
+  if (s.build_positions.size() != 3 * n || s.forces.size() != 3 * n)
+    throw Error("checkpoint", "particle arrays have inconsistent lengths");
+  step_ = s.step; time_ = s.time; drum_angle_ = s.drum_angle; next_id_ = s.next_id; inserted_ = s.inserted;
+  if (!s.inserted_per_species.empty()) inserted_per_species_ = s.inserted_per_species;
+  rng_.state = s.rng_state;
+  ensure_capacity(std::max<std::size_t>(n, 16));
+  p_.size = n;
+  auto x = Kokkos::create_mirror_view(p_.x); auto v = Kokkos::create_mirror_view(p_.v);
+  auto w = Kokkos::create_mirror_view(p_.omega); auto q = Kokkos::create_mirror_view(p_.q);
+  auto sp = Kokkos::create_mirror_view(p_.species); auto id = Kokkos::create_mirror_view(p_.id);
+  auto f = Kokkos::create_mirror_view(p_.f); auto t = Kokkos::create_mirror_view(p_.torque);
+  auto xb = Kokkos::create_mirror_view(x_build_);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int d = 0; d < 3; ++d) {
+      x(i, d) = Real(s.particles.x(i, d)); v(i, d) = Real(s.particles.v(i, d)); w(i, d) = Real(s.particles.omega(i, d));
+      f(i, d) = Real(s.forces[3 * i + d]); t(i, d) = Real(s.torques[3 * i + d]); xb(i, d) = Real(s.build_positions[3 * i + d]);
+    }
+    for (int d = 0; d < 4; ++d) q(i, d) = Real(s.particles.q(i, d));
+    sp(i) = s.particles.species(i);
+    id(i) = s.particles.id(i);
+  }
+  Kokkos::deep_copy(p_.x, x); Kokkos::deep_copy(p_.v, v); Kokkos::deep_copy(p_.omega, w); Kokkos::deep_copy(p_.q, q);
+  Kokkos::deep_copy(p_.species, sp); Kokkos::deep_copy(p_.id, id); Kokkos::deep_copy(p_.f, f); Kokkos::deep_copy(p_.torque, t);
+  Kokkos::deep_copy(x_build_, xb);
+  update_drum(time_);
+  // Rebuild the list exactly as it was: from the build positions, in the stored order.
+  const int ni = int(n);
+  bin_particles(x_build_, ni, cell_size_, domain_, grid_);
+  const RadiusOf<Real, Exec> radius_of{p_.species, species_};
+  build_neighbor_list(x_build_, ni, radius_of, skin_, domain_, grid_, !acc_.wants_full_list(), nl_);
+  nl_prev_ = NeighborList<Exec>{};
+  hist_prev_ = ContactHistory<Real, kHistoryWidth, Exec>{};
+  carry_history(nl_prev_, hist_prev_, nl_, p_.id, next_id_, hist_);
+  // Fill springs by (owner id, partner id).
+  std::map<std::pair<std::int64_t, std::int64_t>, std::size_t> lookup;
+  for (std::size_t c = 0; c < s.history.owner_id.size(); ++c) lookup[{s.history.owner_id[c], s.history.partner_id[c]}] = c;
+  auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), nl_.offsets);
+  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.values);
+  auto hp = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.partner_id);
+  auto wh = Kokkos::create_mirror_view(wall_hist_);
+  Kokkos::deep_copy(wh, Real(0));
+  const int width = s.history.width;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = off(i); k < off(i + 1); ++k) {
+      auto it = lookup.find({id(i), hp(k)});
+      if (it == lookup.end()) continue;
+      for (int c = 0; c < kHistoryWidth; ++c) hv(k, c) = Real(s.history.values[it->second * width + c]);
+    }
+    for (int wl = 0; wl < nwalls_; ++wl) {
+      auto it = lookup.find({id(i), std::int64_t(-1 - wl)});
+      if (it == lookup.end()) continue;
+      for (int c = 0; c < 3; ++c) wh(i, 3 * wl + c) = Real(s.history.values[it->second * width + c]);
+    }
+  }
+  Kokkos::deep_copy(hist_.values, hv);
+  Kokkos::deep_copy(wall_hist_, wh);
+  force_rebuild_ = false;
+}
+
+}  // namespace tumbler

@@ -1,0 +1,45 @@
+// Rotation of a rigid body with principal moments I (body frame), orientation q (body → world).
+// The free-rotor step is the symmetric NO_SQUISH splitting of Miller et al. (J. Chem. Phys. 116,
+// 8649, 2002): H = Σ L_k²/2I_k is split into exactly solvable rotations about the body axes,
+// composed x(h/2) y(h/2) z(h) y(h/2) x(h/2). It is symplectic and time-reversible, keeps |L|
+// exactly (every sub-step is a rotation) and the energy to O(h²) with no drift.
+#pragma once
+
+#include "core/quat.hpp"
+
+namespace tumbler {
+
+template <class Real>
+KOKKOS_INLINE_FUNCTION Vec3<Real> world_to_body_inertia_apply(const Quat<Real>& q, const Real inertia[3], const Vec3<Real>& w_world) {
+  const Vec3<Real> wb = rotate_inv(q, w_world);
+  return rotate(q, Vec3<Real>{inertia[0] * wb.x, inertia[1] * wb.y, inertia[2] * wb.z});
+}
+
+namespace detail {
+// Free rotation about body axis k by angle phi: q ← q ⊗ exp(phi e_k / 2), L_b ← R_k(phi)ᵀ L_b.
+template <class Real>
+KOKKOS_INLINE_FUNCTION void rotate_about_body_axis(int k, Real phi, Quat<Real>& q, Vec3<Real>& lb) {
+  const Real c = kmath::cos(phi), s = kmath::sin(phi);
+  const Real ch = kmath::cos(Real(0.5) * phi), sh = kmath::sin(Real(0.5) * phi);
+  Quat<Real> r{ch, 0, 0, 0};
+  Vec3<Real> l = lb;
+  if (k == 0) { r.x = sh; lb.y = c * l.y + s * l.z; lb.z = -s * l.y + c * l.z; }
+  else if (k == 1) { r.y = sh; lb.z = c * l.z + s * l.x; lb.x = -s * l.z + c * l.x; }
+  else { r.z = sh; lb.x = c * l.x + s * l.y; lb.y = -s * l.x + c * l.y; }
+  q = q * r;
+}
+}  // namespace detail
+
+// Advances orientation q and body-frame angular momentum lb over a torque-free step h.
+template <class Real>
+KOKKOS_INLINE_FUNCTION void free_rotor_step(Quat<Real>& q, Vec3<Real>& lb, const Real inv_inertia[3], Real h) {
+  const Real hh = Real(0.5) * h;
+  detail::rotate_about_body_axis(0, hh * lb.x * inv_inertia[0], q, lb);
+  detail::rotate_about_body_axis(1, hh * lb.y * inv_inertia[1], q, lb);
+  detail::rotate_about_body_axis(2, h * lb.z * inv_inertia[2], q, lb);
+  detail::rotate_about_body_axis(1, hh * lb.y * inv_inertia[1], q, lb);
+  detail::rotate_about_body_axis(0, hh * lb.x * inv_inertia[0], q, lb);
+  q = normalized(q);
+}
+
+}  // namespace tumbler

@@ -1,0 +1,132 @@
+// The time stepper: particles (SoA Views) flow through binning, pairing, contact, force
+// accumulation and velocity-Verlet integration. Templated on the real type, the execution space
+// and whether the scene holds superquadrics, so a sphere-only scene compiles no superquadric code.
+#pragma once
+
+#include <Kokkos_Core.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "core/particles.hpp"
+#include "core/scene.hpp"
+#include "core/state.hpp"
+#include "kernels/binning.hpp"
+#include "kernels/contact_history.hpp"
+#include "kernels/contact_kernel.hpp"
+#include "kernels/force_accumulation.hpp"
+#include "kernels/insertion.hpp"
+#include "kernels/neighbor_list.hpp"
+#include "kernels/walls.hpp"
+
+namespace tumbler {
+
+// Host-side description of the species and materials a scene uses, in double.
+struct ModelTables {
+  std::vector<SpeciesParams<double>> species;
+  std::vector<std::vector<PairParams<double>>> pairs;  // [material][material]
+  std::vector<std::string> species_names;
+  std::vector<std::string> material_names;
+};
+ModelTables build_model_tables(const Scene& scene);
+
+struct StepReport {
+  int contacts = 0;            // particle–particle contacts
+  int wall_contacts = 0;
+  double max_overlap_ratio = 0;
+  std::int64_t worst_particle_id = -1;
+  int nonfinite = 0;           // particles with non-finite velocity after the step
+  std::int64_t rebuilds = 0;   // neighbour-list builds so far
+  std::int64_t neighbor_pairs = 0;
+};
+
+struct EnergyReport {
+  double kinetic_translational = 0;
+  double kinetic_rotational = 0;
+  double potential_gravity = 0;  // relative to the origin
+  double momentum[3] = {0, 0, 0};
+  double angular_momentum[3] = {0, 0, 0};  // about the origin, spin included
+};
+
+template <class Real, class Exec, bool HasSQ = false>
+class Simulation {
+ public:
+  using mem = typename Exec::memory_space;
+  using Vec3View = Kokkos::View<Real* [3], mem>;
+  static constexpr int kHistoryWidth = 3;
+
+  explicit Simulation(const Scene& scene);
+
+  // Inserts the first batch and evaluates the initial forces. Call once before step().
+  void setup();
+  void step();
+  void advance(std::int64_t steps) { for (std::int64_t s = 0; s < steps; ++s) step(); }
+
+  double time() const { return time_; }
+  std::int64_t step_index() const { return step_; }
+  double drum_angle() const { return drum_angle_; }
+  double drum_omega() const { return drum_omega_now_; }
+  std::size_t size() const { return p_.size; }
+  bool insertion_done() const { return inserted_ >= total_to_insert_; }
+  const StepReport& report() const { return report_; }
+  const ModelTables& tables() const { return tables_; }
+  const Scene& scene() const { return scene_; }
+  ParticleStore<Real, Exec>& particles() { return p_; }
+  Real skin() const { return skin_; }
+  Real cell_size() const { return cell_size_; }
+
+  // Replace the open domain by one with periodic directions (tests, periodic boxes).
+  void set_domain(const Domain<Real>& d) { domain_ = d; force_rebuild_ = true; }
+  void set_accumulation(Accumulation a);
+  Accumulation accumulation() const { return acc_.mode; }
+  // Adds particles directly (tests): positions/velocities in world frame.
+  void add_particle(int species, const Vec3<double>& x, const Vec3<double>& v, const Vec3<double>& omega = {},
+                    const Quat<double>& q = {});
+  void force_rebuild() { force_rebuild_ = true; }
+
+  EnergyReport energy() const;
+  HostParticles host_particles() const;
+  RunState state() const;
+  void restore(const RunState& s);
+
+ private:
+  void insert_batch();
+  void rebuild();
+  void compute_forces(bool kick);
+  void initial_integrate();
+  void append_particles(const std::vector<PlacedParticle>& placed, const std::vector<Vec3<double>>& vel);
+  void ensure_capacity(std::size_t n);
+  void update_drum(double t);
+
+  Scene scene_;
+  ModelTables tables_;
+  ParticleStore<Real, Exec> p_;
+  Vec3View x_build_;
+  Kokkos::View<Real**, mem> wall_hist_;  // (capacity, 3 * walls)
+  Kokkos::View<SpeciesParams<Real>*, mem> species_;
+  Kokkos::View<PairParams<Real>**, mem> pairs_;
+  Kokkos::View<PlaneWall<Real>*, mem> planes_;
+  DrumWall<Real> drum_;
+  bool has_drum_ = false;
+  int nplanes_ = 0, nwalls_ = 0;
+  Domain<Real> domain_;
+  CellGrid<Real, Exec> grid_;
+  NeighborList<Exec> nl_, nl_prev_;
+  ContactHistory<Real, kHistoryWidth, Exec> hist_, hist_prev_;
+  ForceAccumulator<Real, Exec> acc_;
+  Real dt_, skin_, cell_size_, max_bounding_radius_ = 0;
+  Vec3<Real> gravity_;
+  double time_ = 0, drum_angle_ = 0, drum_omega_now_ = 0;
+  std::int64_t step_ = 0, next_id_ = 0, inserted_ = 0, total_to_insert_ = 0;
+  std::vector<std::int64_t> to_insert_, inserted_per_species_;
+  SplitMix64 rng_{0};
+  bool force_rebuild_ = true;
+  StepReport report_;
+};
+
+}  // namespace tumbler
+
+#include "kernels/detail/simulation_impl.hpp"

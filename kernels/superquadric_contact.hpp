@@ -1,0 +1,502 @@
+// Narrow-phase contact of superquadric particles, as pure functions of plain values (host and device):
+// superquadric-superquadric (midway point, Newton-Raphson with warm start and a counted fallback),
+// sphere-superquadric, superquadric-plane, superquadric inside a drum (cylinder), and an independent
+// ellipsoid-ellipsoid method (Perram-Wertheim) used to check the general solver.
+//
+// Formulation (docs/superquadric_contact.md): with G_A, G_B the gauges of the two bodies
+// (shapes/superquadric.hpp; degree-one homogeneous, G = 1 on the surface), the midway point x and
+// lambda > 0 solve
+//     grad G_A(x) + lambda grad G_B(x) = 0,     G_A(x) = G_B(x) = t,
+// i.e. x is where the two bodies, both scaled by t about their centres, touch (Podlozhnyuk, Pirker &
+// Kloss 2017 use the same conditions on f; with the gauge, t = min_x max(G_A, G_B) is a convex
+// problem with one solution, and for ellipsoids it is Perram & Wertheim's contact function).
+// t < 1 means overlap. The normal is the common normal at x; the contact points are where the line
+// through x along the normal crosses each surface, and the overlap is their distance.
+//
+// Conventions: normal points from B to A (the force on A is along +normal); point is the midpoint of
+// the two surface points, world frame; radius_a/b are mean curvature radii (1/H) at the surface points.
+#pragma once
+
+#include "shapes/superquadric.hpp"
+
+namespace tumbler {
+
+template <class Real>
+struct SqContactOptions {
+  // Newton stops when |grad G_A + lambda grad G_B| <= tolerance |grad G_A| (the normals of the
+  // two scaled surfaces agree to ~tolerance radians) and |G_A - G_B| <= tolerance (the scaled
+  // surfaces meet to ~tolerance x size); the surface points are found to the same tolerance.
+  Real tolerance = sizeof(Real) == 8 ? Real(1e-9) : Real(2e-5);
+  // Newton iterations of the first attempt; the fallback restart gets twice as many.
+  int max_iterations = 16;
+  // Oriented-bounding-box separating-axis test before Newton (15 axes; cheap, rejects most
+  // non-touching pairs whose bounding spheres overlap).
+  bool use_obb = true;
+};
+
+// Previous step's solution, stored per pair by the caller: the midway point in A's body frame
+// (moves with the pair) and the multiplier. lambda <= 0 means "none" (cold start).
+template <class Real>
+struct SqWarmStart {
+  Vec3<Real> point{};
+  Real lambda = Real(0);
+};
+
+template <class Real>
+struct SqContactResult {
+  bool contact = false;
+  Real overlap = Real(0);   // [m]; negative: gap along the normal (when the solver ran)
+  Vec3<Real> normal{};      // unit, from B to A
+  Vec3<Real> point{};       // contact point, world frame
+  Real radius_a = Real(0);  // curvature radius of A at its contact point (for Hertz R*)
+  Real radius_b = Real(0);  // same for B; kFlatRadius for a plane, -R for the inside of a drum
+  Real scale = Real(0);     // common scaling factor t at the midway point (t < 1: overlap)
+  int iterations = 0;       // Newton iterations, all attempts together
+  bool converged = false;   // met the tolerance
+  bool fallback = false;    // the first attempt failed and the fallback path ran (count it)
+  SqWarmStart<Real> warm{};  // store for the next step
+};
+
+namespace detail {
+
+template <class R>
+KOKKOS_INLINE_FUNCTION bool finite(R v) {
+  return (v - v) == R(0);  // false for NaN and +-inf
+}
+
+template <class R>
+KOKKOS_INLINE_FUNCTION R min_semi_axis(const SuperquadricShape<R>& s) {
+  return tmin(s.a, tmin(s.b, s.c));
+}
+
+// Separating-axis test of the two bounding boxes (Gottschalk et al. 1996; Ericson, RTCD 4.4.1):
+// box A axis-aligned at the origin, box B with axes = columns of mb and centre cb. True: separated.
+template <class R>
+KOKKOS_INLINE_FUNCTION bool obb_separated(const Vec3<R>& ea, const Vec3<R>& eb, const Mat3<R>& mb,
+                                          const Vec3<R>& cb) {
+  R m[3][3], am[3][3];
+  const R eps = R(1e-6);  // keeps near-parallel edge axes from giving false separation
+  for (int j = 0; j < 3; ++j) {
+    m[0][j] = mb.r0[j];
+    m[1][j] = mb.r1[j];
+    m[2][j] = mb.r2[j];
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) am[i][j] = tabs(m[i][j]) + eps;
+  for (int i = 0; i < 3; ++i) {
+    const R rb = eb[0] * am[i][0] + eb[1] * am[i][1] + eb[2] * am[i][2];
+    if (tabs(cb[i]) > ea[i] + rb) return true;
+  }
+  for (int j = 0; j < 3; ++j) {
+    const R ra = ea[0] * am[0][j] + ea[1] * am[1][j] + ea[2] * am[2][j];
+    const R t = cb[0] * m[0][j] + cb[1] * m[1][j] + cb[2] * m[2][j];
+    if (tabs(t) > ra + eb[j]) return true;
+  }
+  for (int i = 0; i < 3; ++i) {
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int j = 0; j < 3; ++j) {
+      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const R ra = ea[i1] * am[i2][j] + ea[i2] * am[i1][j];
+      const R rb = eb[j1] * am[i][j2] + eb[j2] * am[i][j1];
+      const R t = cb[i2] * m[i1][j] - cb[i1] * m[i2][j];
+      if (tabs(t) > ra + rb) return true;
+    }
+  }
+  return false;
+}
+
+// Both gauges at a point given in A's body frame; B's derivatives rotated into A's frame.
+template <class R>
+struct PairGauges {
+  GaugeEval<R> a, b;
+};
+template <class R>
+KOKKOS_INLINE_FUNCTION PairGauges<R> eval_pair(const SuperquadricShape<R>& sa, const SuperquadricShape<R>& sb,
+                                               const Mat3<R>& mb, const Vec3<R>& cb, const Vec3<R>& x,
+                                               bool want_hessian) {
+  PairGauges<R> e;
+  e.a = evaluate_gauge(sa, x, want_hessian);
+  const GaugeEval<R> gb = evaluate_gauge(sb, mul_transpose(mb, x - cb), want_hessian);
+  e.b.G = gb.G;
+  e.b.grad = mb * gb.grad;
+  if (want_hessian) e.b.hess = congruence(mb, gb.hess);
+  return e;
+}
+
+// Centre-line initial guess: the point of the segment between the centres where G_A = G_B
+// (closed form by homogeneity), and the least-squares multiplier there.
+template <class R>
+KOKKOS_INLINE_FUNCTION void midway_cold_start(const SuperquadricShape<R>& sa, const SuperquadricShape<R>& sb,
+                                              const Mat3<R>& mb, const Vec3<R>& cb, Vec3<R>& x, R& lam) {
+  const R ga = gauge(sa, cb), gb = gauge(sb, mul_transpose(mb, -cb));
+  x = (gb / (ga + gb)) * cb;
+  const PairGauges<R> e = eval_pair(sa, sb, mb, cb, x, false);
+  const R bb = norm2(e.b.grad);
+  lam = bb > R(0) ? -dot(e.a.grad, e.b.grad) / bb : R(1);
+  if (!(lam > R(0))) lam = bb > R(0) ? kmath::sqrt(norm2(e.a.grad) / bb) : R(1);
+}
+
+// Newton-Raphson on the 4x4 midway system, with the step length capped at step_cap, lambda kept
+// positive and a backtracking line search (at most line_steps halvings) on the merit
+// len^2 |grad G_A + lambda grad G_B|^2 + (G_A - G_B)^2. Returns true on convergence; x, lam, e hold
+// the last iterate; iterations is incremented per Newton step.
+template <class R>
+KOKKOS_INLINE_FUNCTION bool midway_newton(const SuperquadricShape<R>& sa, const SuperquadricShape<R>& sb,
+                                          const Mat3<R>& mb, const Vec3<R>& cb, R tol, int max_it, R step_cap,
+                                          int line_steps, R len, Vec3<R>& x, R& lam, PairGauges<R>& e,
+                                          int& iterations) {
+  e = eval_pair(sa, sb, mb, cb, x, true);
+  for (int it = 0;; ++it) {
+    const Vec3<R> r = e.a.grad + lam * e.b.grad;
+    const R r4 = e.a.G - e.b.G;
+    const R rn = norm(r), gan = norm(e.a.grad);
+    if (!finite(rn) || !finite(r4) || !finite(lam)) return false;
+    if (rn <= tol * gan && tabs(r4) <= tol) return true;
+    if (it >= max_it) return false;
+    const Sym3<R> h = e.a.hess + lam * e.b.hess;
+    const Vec3<R> gb = e.b.grad, dg = e.a.grad - e.b.grad;
+    R jac[4][4] = {{h.xx, h.xy, h.xz, gb.x}, {h.xy, h.yy, h.yz, gb.y}, {h.xz, h.yz, h.zz, gb.z}, {dg.x, dg.y, dg.z, R(0)}};
+    R rhs[4] = {-r.x, -r.y, -r.z, -r4};
+    if (!solve4(jac, rhs)) return false;
+    const Vec3<R> dx{rhs[0], rhs[1], rhs[2]};
+    const R dl = rhs[3];
+    R alpha = R(1);
+    const R ndx = norm(dx);
+    if (ndx > step_cap) alpha = step_cap / ndx;
+    if (dl < R(0) && lam + alpha * dl < R(0.1) * lam) alpha = R(0.9) * lam / (-dl);
+    const R m0 = len * len * rn * rn + r4 * r4;
+    Vec3<R> xt;
+    R lt;
+    PairGauges<R> et;
+    for (int ls = 0;; ++ls) {
+      xt = x + alpha * dx;
+      lt = lam + alpha * dl;
+      et = eval_pair(sa, sb, mb, cb, xt, true);
+      const Vec3<R> rt = et.a.grad + lt * et.b.grad;
+      const R r4t = et.a.G - et.b.G;
+      const R m1 = len * len * norm2(rt) + r4t * r4t;
+      if (m1 < m0 || ls >= line_steps) break;
+      alpha *= R(0.5);
+    }
+    x = xt;
+    lam = lt;
+    e = et;
+    ++iterations;
+  }
+}
+
+// Signed distance s along the line x + s dir to the surface G = 1 (1D Newton; G is convex
+// along lines, so after the first step the iterates approach the root monotonically).
+template <class R>
+KOKKOS_INLINE_FUNCTION R distance_to_surface(const SuperquadricShape<R>& sh, const Mat3<R>& m, const Vec3<R>& c,
+                                             const Vec3<R>& x, const Vec3<R>& dir, R tol) {
+  // Work in the body frame of the shape: p(s) = y + s d.
+  const Vec3<R> y = mul_transpose(m, x - c), d = mul_transpose(m, dir);
+  R s = R(0);
+  for (int k = 0; k < 12; ++k) {
+    const GaugeEval<R> g = evaluate_gauge(sh, y + s * d, false);
+    const R phi = g.G - R(1), slope = dot(g.grad, d);
+    if (tabs(phi) <= tol || !(slope > R(0))) break;
+    s -= phi / slope;
+  }
+  return s;
+}
+
+template <class R>
+KOKKOS_INLINE_FUNCTION Mat3<R> identity3() {
+  return {{R(1), R(0), R(0)}, {R(0), R(1), R(0)}, {R(0), R(0), R(1)}};
+}
+
+}  // namespace detail
+
+// Superquadric A at xa (orientation qa, body->world) against superquadric B. warm: the previous
+// step's result.warm for this pair, or {} for a new pair.
+template <class Real>
+KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact(
+    const SuperquadricShape<Real>& sa, const Vec3<Real>& xa, const Quat<Real>& qa, const SuperquadricShape<Real>& sb,
+    const Vec3<Real>& xb, const Quat<Real>& qb, const SqContactOptions<Real>& opt = {},
+    const SqWarmStart<Real>& warm = {}) {
+  using namespace detail;
+  SqContactResult<Real> out;
+  const Vec3<Real> d = xb - xa;
+  const Real ra = bounding_radius(sa), rb = bounding_radius(sb);
+  if (norm2(d) >= (ra + rb) * (ra + rb)) return out;
+  // Everything in A's body frame: B's centre cb and orientation mb (B body -> A frame).
+  const Vec3<Real> cb = rotate_inv(qa, d);
+  const Mat3<Real> mb = rotation_matrix(conj(qa) * qb);
+  if (opt.use_obb && obb_separated(Vec3<Real>{sa.a, sa.b, sa.c}, Vec3<Real>{sb.a, sb.b, sb.c}, mb, cb)) return out;
+  if (!(norm2(cb) > Real(0))) {  // coincident centres: no midway point; report a deep contact
+    out.contact = true;
+    out.overlap = ra + rb;
+    out.normal = rotate(qa, Vec3<Real>{1, 0, 0});
+    out.point = xa;
+    out.radius_a = ra;
+    out.radius_b = rb;
+    out.fallback = true;
+    return out;
+  }
+  const Real small = tmin(min_semi_axis(sa), min_semi_axis(sb));
+  Vec3<Real> x;
+  Real lam;
+  PairGauges<Real> e;
+  bool ok = false;
+  const bool warm_ok = warm.lambda > Real(0) && norm2(warm.point) > Real(0);
+  if (warm_ok) {
+    x = warm.point;
+    lam = warm.lambda;
+  } else {
+    midway_cold_start(sa, sb, mb, cb, x, lam);
+  }
+  ok = midway_newton(sa, sb, mb, cb, opt.tolerance, opt.max_iterations, Real(0.5) * small, 4, ra, x, lam, e,
+                     out.iterations);
+  if (!ok) {
+    // Fallback: restart from the centre line, shorter steps, longer line search, twice the cap.
+    out.fallback = true;
+    midway_cold_start(sa, sb, mb, cb, x, lam);
+    ok = midway_newton(sa, sb, mb, cb, opt.tolerance, 2 * opt.max_iterations, Real(0.25) * small, 10, ra, x, lam, e,
+                       out.iterations);
+    if (!finite(e.a.G) || !finite(e.b.G) || !finite(lam)) {  // last resort: the centre-line point
+      midway_cold_start(sa, sb, mb, cb, x, lam);
+      e = eval_pair(sa, sb, mb, cb, x, false);
+    }
+  }
+  out.converged = ok;
+  out.warm.point = x;
+  out.warm.lambda = lam;
+  out.scale = Real(0.5) * (e.a.G + e.b.G);
+  // Common normal (B to A), symmetric in the two gradients.
+  const Vec3<Real> n = normalized(normalized(e.b.grad) - normalized(e.a.grad));
+  const Mat3<Real> id = identity3<Real>();
+  const Real s_a = distance_to_surface(sa, id, Vec3<Real>{}, x, -n, opt.tolerance);
+  const Real s_b = distance_to_surface(sb, mb, cb, x, n, opt.tolerance);
+  out.overlap = s_a + s_b;
+  out.contact = out.overlap > Real(0);
+  out.normal = rotate(qa, n);
+  const Vec3<Real> pa = x - s_a * n, pb = x + s_b * n;
+  out.point = xa + rotate(qa, Real(0.5) * (pa + pb));
+  if (out.contact) {
+    out.radius_a = mean_curvature_radius(sa, pa);
+    out.radius_b = mean_curvature_radius(sb, mul_transpose(mb, pb - cb));
+  }
+  return out;
+}
+
+// Sphere A (centre p, radius r) against superquadric B: closest point of B's surface to p by Newton
+// on x - p + nu grad G(x) = 0, G(x) = 1 (B's body frame), from the radial projection of p. The
+// overlap is exact for a sphere: r minus the signed distance of p to the surface. normal: from B to
+// the sphere. Fallback (counted): the radial projection.
+template <class Real>
+KOKKOS_INLINE_FUNCTION SqContactResult<Real> sphere_superquadric_contact(const Vec3<Real>& p, Real r,
+                                                                         const SuperquadricShape<Real>& sb,
+                                                                         const Vec3<Real>& xb, const Quat<Real>& qb,
+                                                                         const SqContactOptions<Real>& opt = {}) {
+  using namespace detail;
+  SqContactResult<Real> out;
+  const Real rb = bounding_radius(sb);
+  const Vec3<Real> dw = p - xb;
+  if (norm2(dw) >= (r + rb) * (r + rb)) return out;
+  const Vec3<Real> y = rotate_inv(qb, dw);
+  if (!(norm2(y) > Real(0))) {
+    out.contact = true;
+    out.overlap = r + min_semi_axis(sb);
+    out.normal = rotate(qb, Vec3<Real>{1, 0, 0});
+    out.point = p;
+    out.radius_a = r;
+    out.radius_b = rb;
+    out.fallback = true;
+    return out;
+  }
+  const Vec3<Real> x0 = surface_point_along(sb, y);
+  Vec3<Real> x = x0;
+  GaugeEval<Real> g = evaluate_gauge(sb, x, true);
+  Real nu = dot(y - x, g.grad) / norm2(g.grad);
+  const Real len = rb;
+  bool ok = false;
+  for (int it = 0;; ++it) {
+    const Vec3<Real> res = x - y + nu * g.grad;
+    const Real r4 = g.G - Real(1);
+    if (!finite(norm2(res)) || !finite(r4)) break;
+    if (norm(res) <= opt.tolerance * len && tabs(r4) <= opt.tolerance) {
+      ok = true;
+      break;
+    }
+    if (it >= opt.max_iterations) break;
+    const Sym3<Real> h = nu * g.hess;
+    Real jac[4][4] = {{Real(1) + h.xx, h.xy, h.xz, g.grad.x},
+                      {h.xy, Real(1) + h.yy, h.yz, g.grad.y},
+                      {h.xz, h.yz, Real(1) + h.zz, g.grad.z},
+                      {g.grad.x, g.grad.y, g.grad.z, Real(0)}};
+    Real rhs[4] = {-res.x, -res.y, -res.z, -r4};
+    if (!solve4(jac, rhs)) break;
+    Vec3<Real> dx{rhs[0], rhs[1], rhs[2]};
+    const Real ndx = norm(dx), cap = Real(0.5) * min_semi_axis(sb);
+    const Real alpha = ndx > cap ? cap / ndx : Real(1);
+    x += alpha * dx;
+    nu += alpha * rhs[3];
+    g = evaluate_gauge(sb, x, true);
+    ++out.iterations;
+  }
+  if (!ok) {
+    out.fallback = true;
+    x = x0;
+    g = evaluate_gauge(sb, x, false);
+  }
+  out.converged = ok;
+  const Vec3<Real> n = normalized(g.grad);
+  const Real dist = dot(y - x, n);
+  out.overlap = r - dist;
+  out.contact = out.overlap > Real(0);
+  out.normal = rotate(qb, n);
+  out.point = xb + rotate(qb, Real(0.5) * (x + y - r * n));
+  out.scale = g.G;
+  if (out.contact) {
+    out.radius_a = r;
+    out.radius_b = mean_curvature_radius(sb, x);
+  }
+  return out;
+}
+
+// Superquadric A against a plane through plane_point with unit normal plane_normal pointing into the
+// half-space where the particle lives. Deepest point: the support point in -normal (closed form).
+// normal: the plane's (from the wall to the particle); radius_b = kFlatRadius.
+template <class Real>
+KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_plane_contact(const SuperquadricShape<Real>& sa,
+                                                                        const Vec3<Real>& xa, const Quat<Real>& qa,
+                                                                        const Vec3<Real>& plane_point,
+                                                                        const Vec3<Real>& plane_normal) {
+  SqContactResult<Real> out;
+  const Real height = dot(xa - plane_point, plane_normal);
+  if (height >= bounding_radius(sa)) return out;
+  const SupportEval<Real> sp = support(sa, rotate_inv(qa, -plane_normal));
+  out.overlap = sp.h - height;
+  out.contact = out.overlap > Real(0);
+  out.normal = plane_normal;
+  const Vec3<Real> deep = xa + rotate(qa, sp.point);
+  out.point = deep + (Real(0.5) * out.overlap) * plane_normal;
+  out.converged = true;
+  if (out.contact) {
+    out.radius_a = mean_curvature_radius(sa, sp.point);
+    out.radius_b = kFlatRadius<Real>;
+  }
+  return out;
+}
+
+// Superquadric A inside a drum (cylinder of radius drum_radius, axis through axis_point along unit
+// axis). The deepest point maximises the distance from the axis: the support point in the radial
+// direction, which itself depends on the point, so iterate e <- radial direction of support(e)
+// (fixed point: the normal at the deepest point is radial; the error shrinks by about
+// particle size / drum radius per iteration, and the overlap error is second order in it).
+// normal: inward radial (from the wall to the particle); radius_b = -drum_radius (concave, the
+// circumferential curvature: 1/R* = 1/R_a + 1/R_b).
+template <class Real>
+KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_drum_contact(const SuperquadricShape<Real>& sa,
+                                                                       const Vec3<Real>& xa, const Quat<Real>& qa,
+                                                                       const Vec3<Real>& axis_point,
+                                                                       const Vec3<Real>& axis, Real drum_radius,
+                                                                       int iterations = 3) {
+  SqContactResult<Real> out;
+  const Vec3<Real> rel = xa - axis_point;
+  Vec3<Real> rad = rel - dot(rel, axis) * axis;
+  const Real rho_c = norm(rad);
+  if (rho_c + bounding_radius(sa) <= drum_radius) return out;
+  Vec3<Real> e;
+  if (rho_c > Real(0)) {
+    e = rad / rho_c;
+  } else {  // centre on the axis: any radial direction
+    const Vec3<Real> t = tabs(axis.x) < Real(0.9) ? Vec3<Real>{1, 0, 0} : Vec3<Real>{0, 1, 0};
+    e = normalized(cross(axis, t));
+  }
+  SupportEval<Real> sp;
+  Vec3<Real> deep;
+  Real rho = Real(0);
+  for (int k = 0; k <= iterations; ++k) {
+    sp = support(sa, rotate_inv(qa, e));
+    deep = xa + rotate(qa, sp.point);
+    const Vec3<Real> rd = deep - axis_point;
+    rad = rd - dot(rd, axis) * axis;
+    rho = norm(rad);
+    if (!(rho > Real(0))) break;
+    e = rad / rho;
+  }
+  out.iterations = iterations;
+  out.converged = true;
+  out.overlap = rho - drum_radius;
+  out.contact = out.overlap > Real(0);
+  out.normal = -e;
+  out.point = deep - (Real(0.5) * out.overlap) * e;
+  if (out.contact) {
+    out.radius_a = mean_curvature_radius(sa, sp.point);
+    out.radius_b = -drum_radius;
+  }
+  return out;
+}
+
+// Ellipsoid-ellipsoid contact by Perram & Wertheim (J. Comput. Phys. 58, 1985), for checking the
+// general solver (uses a, b, c only). F(lambda) = lambda (1-lambda) d^T C^-1 d with
+// C = (1-lambda) A^-1 + lambda B^-1 is concave on [0, 1]; its maximum is t^2, and the touching point
+// is x = (1-lambda) A^-1 w, w = C^-1 d. Safeguarded Newton on F'(lambda) = 0 in the bracket [0, 1];
+// the surface points along the normal are roots of quadratics.
+template <class Real>
+KOKKOS_INLINE_FUNCTION SqContactResult<Real> ellipsoid_contact_perram_wertheim(
+    const SuperquadricShape<Real>& sa, const Vec3<Real>& xa, const Quat<Real>& qa, const SuperquadricShape<Real>& sb,
+    const Vec3<Real>& xb, const Quat<Real>& qb, Real tol = sizeof(Real) == 8 ? Real(1e-13) : Real(1e-6),
+    int max_iterations = 60) {
+  using namespace detail;
+  SqContactResult<Real> out;
+  const Vec3<Real> d = rotate_inv(qa, xb - xa);  // A's frame
+  const Mat3<Real> mb = rotation_matrix(conj(qa) * qb);
+  const Sym3<Real> ainv{sa.a * sa.a, sa.b * sa.b, sa.c * sa.c, Real(0), Real(0), Real(0)};
+  const Sym3<Real> binv = congruence(mb, Sym3<Real>{sb.a * sb.a, sb.b * sb.b, sb.c * sb.c, Real(0), Real(0), Real(0)});
+  const Sym3<Real> dm = binv + Real(-1) * ainv;
+  Real lo = Real(0), hi = Real(1), lam = Real(0.5);
+  Vec3<Real> w;
+  for (int it = 0; it < max_iterations; ++it) {
+    const Sym3<Real> cm = (Real(1) - lam) * ainv + lam * binv;
+    solve_spd3(cm, d, w);
+    const Vec3<Real> dw = dm * w;
+    const Real dtw = dot(d, w), wdw = dot(w, dw);
+    const Real f1 = (Real(1) - Real(2) * lam) * dtw - lam * (Real(1) - lam) * wdw;
+    Vec3<Real> z;
+    solve_spd3(cm, dw, z);
+    const Real f2 = -Real(2) * dtw - Real(2) * (Real(1) - Real(2) * lam) * wdw + Real(2) * lam * (Real(1) - lam) * dot(z, dw);
+    ++out.iterations;
+    if (f1 > Real(0)) lo = lam; else hi = lam;
+    Real next = f2 < Real(0) ? lam - f1 / f2 : Real(0.5) * (lo + hi);
+    if (!(next > lo && next < hi)) next = Real(0.5) * (lo + hi);
+    const bool done = tabs(next - lam) <= tol || hi - lo <= tol;
+    lam = next;
+    if (done) {
+      out.converged = true;
+      break;
+    }
+  }
+  const Sym3<Real> cm = (Real(1) - lam) * ainv + lam * binv;
+  solve_spd3(cm, d, w);
+  out.scale = kmath::sqrt(lam * (Real(1) - lam) * dot(d, w));
+  const Vec3<Real> x = (Real(1) - lam) * (ainv * w);
+  const Vec3<Real> n = normalized(-w);  // grad of B's quadratic form at x is -lambda w
+  // A: q_A(x - s n) = 1 with A = ainv^-1 (diagonal).
+  const Vec3<Real> ia{Real(1) / ainv.xx, Real(1) / ainv.yy, Real(1) / ainv.zz};
+  const Real al = dot(n, hadamard(ia, n)), be = dot(x, hadamard(ia, n)), ga = dot(x, hadamard(ia, x)) - Real(1);
+  const Real s_a = ga / (be - kmath::sqrt(tmax(be * be - al * ga, Real(0))));
+  // B: in B's body frame y = mb^T (x - d), m = mb^T n; q_B(y + s m) = 1.
+  const Vec3<Real> yb = mul_transpose(mb, x - d), nb = mul_transpose(mb, n);
+  const Vec3<Real> ib{Real(1) / (sb.a * sb.a), Real(1) / (sb.b * sb.b), Real(1) / (sb.c * sb.c)};
+  const Real al2 = dot(nb, hadamard(ib, nb)), be2 = dot(yb, hadamard(ib, nb)), ga2 = dot(yb, hadamard(ib, yb)) - Real(1);
+  const Real s_b = -ga2 / (be2 + kmath::sqrt(tmax(be2 * be2 - al2 * ga2, Real(0))));
+  out.overlap = s_a + s_b;
+  out.contact = out.overlap > Real(0);
+  out.normal = rotate(qa, n);
+  const Vec3<Real> pa = x - s_a * n, pb = x + s_b * n;
+  out.point = xa + rotate(qa, Real(0.5) * (pa + pb));
+  // As a warm start for superquadric_contact: grad G_A + mu grad G_B = 0 with mu = (1-lambda)/lambda.
+  out.warm.point = x;
+  out.warm.lambda = (Real(1) - lam) / lam;
+  if (out.contact) {
+    out.radius_a = mean_curvature_radius(sa, pa);
+    out.radius_b = mean_curvature_radius(sb, mul_transpose(mb, pb - d));
+  }
+  return out;
+}
+
+}  // namespace tumbler
