@@ -83,11 +83,13 @@ inline Handle dataspace(const std::vector<hsize_t>& dims) {
   return {H5Screate_simple(int(dims.size()), dims.data(), nullptr), H5Sclose};
 }
 
-// Variable-length UTF-8 string type.
-inline Handle string_type() {
+// Variable-length string type. Written with HDF5's default (ASCII) character set, which plain
+// C readers (H5Tcopy(H5T_C_S1) + H5T_VARIABLE) can read; the bytes are UTF-8. HDF5 does not
+// convert between character sets, so readers here take the set from the file's type.
+inline Handle string_type(H5T_cset_t cset = H5T_CSET_ASCII) {
   hid_t t = H5Tcopy(H5T_C_S1);
   H5Tset_size(t, H5T_VARIABLE);
-  H5Tset_cset(t, H5T_CSET_UTF8);
+  H5Tset_cset(t, cset);
   return {t, H5Tclose};
 }
 
@@ -105,8 +107,20 @@ inline bool exists(hid_t loc, const std::string& name) { return H5Lexists(loc, n
 
 inline void write_attr_raw(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_type, const void* data,
                            const std::vector<hsize_t>& dims, const Where& w) {
-  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
   Handle space = dataspace(dims);
+  if (H5Aexists(obj, name.c_str()) > 0) {
+    // Overwrite in place when the shape and type class match (never a moment without the
+    // attribute: /frames count is rewritten after every frame).
+    Handle a{H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose};
+    Handle old_space{H5Aget_space(a), H5Sclose};
+    Handle old_type{H5Aget_type(a), H5Tclose};
+    if (a.valid() && H5Sextent_equal(old_space, space) > 0 && H5Tequal(old_type, file_type) > 0) {
+      check_status(H5Awrite(a, mem_type, data), w, name, "cannot write attribute");
+      return;
+    }
+    a.reset();
+    H5Adelete(obj, name.c_str());
+  }
   Handle a{check(H5Acreate2(obj, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT), w, name,
                  "cannot create attribute"),
            H5Aclose};
@@ -169,7 +183,7 @@ inline std::string read_attr_string(hid_t obj, const std::string& name, const Wh
   Handle ft{H5Aget_type(a), H5Tclose};
   if (H5Tget_class(ft) != H5T_STRING || attr_elements(a) != 1) throw Error(w.at(name), "attribute is not a string");
   if (H5Tis_variable_str(ft) > 0) {
-    Handle t = string_type();
+    Handle t = string_type(H5Tget_cset(ft));
     char* p = nullptr;
     check_status(H5Aread(a, t, &p), w, name, "cannot read attribute");
     std::string s = p ? p : "";
