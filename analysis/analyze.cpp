@@ -239,9 +239,19 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
     append(ser.dist_large_area, rd.large_per_area);
 
     if (!lacey_opt) {
+      // Auto cells from the first frame: sized for ~30 particles of a bed packed at 0.6; a
+      // looser bed (fewer per occupied cell) gets coarser cells, halving up to four times.
       double solid = 0;
       for (std::size_t i = 0; i < sp.size(); ++i) solid += volumes[sp[i]];
-      lacey_opt = lacey_auto_cells(drum, pos.size(), solid);
+      LaceyOptions o = lacey_auto_cells(drum, pos.size(), solid);
+      for (int tries = 0; tries < 4; ++tries) {
+        const LaceyIndex trial = lacey_index(pos, sp, small, large, drum, gravity, o);
+        if (trial.cells > 0 && trial.mean_per_cell >= 2.0 * o.min_particles) break;
+        if (o.axial_cells == 1 && o.cross_cells == 1) break;
+        o.axial_cells = std::max(1, o.axial_cells / 2);
+        o.cross_cells = std::max(1, o.cross_cells / 2);
+      }
+      lacey_opt = o;
     }
     const LaceyIndex li = lacey_index(pos, sp, small, large, drum, gravity, *lacey_opt);
     ser.lacey.push_back(li.index);

@@ -64,6 +64,7 @@ std::string locate_plot_script(const std::string& source_dir) {
 std::string missing_python_packages(const std::string& python) {
   std::error_code ec;
   if (!fs::exists(python, ec)) return python + " not found (apt-get install python3 python3-matplotlib python3-h5py)";
+  if (run_process({python, "-c", "import numpy, matplotlib, h5py"}, true) == 0) return "";
   std::string missing;
   const std::pair<const char*, const char*> mods[] = {
       {"numpy", "python3-numpy"}, {"matplotlib", "python3-matplotlib"}, {"h5py", "python3-h5py"}};
