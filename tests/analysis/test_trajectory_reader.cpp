@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "io/trajectory_writer.hpp"
 #include "synthetic_trajectory.hpp"
 
 using namespace tumbler;
@@ -164,4 +165,77 @@ TEST_F(TrajectoryReader, MissingSpeciesDatasetGroupOrCount) {
   t.omit = {"count"};
   synth::write_synthetic_trajectory(file("c.h5"), t);
   expect_error([&] { io::open_trajectory(file("c.h5")); }, {file("c.h5"), "/frames attribute count", "missing"});
+}
+
+// The real writer (io/trajectory_writer) and this reader follow docs/output.md independently:
+// what one writes the other reads back bit-exactly.
+TEST_F(TrajectoryReader, ReadsWhatTheTrajectoryWriterWrites) {
+  io::TrajectoryWriter::Metadata meta;
+  meta.backend = "serial";
+  meta.precision = "double";
+  meta.dt = 1e-5;
+  meta.scene_text = "[simulation]\ngravity = [0.0, -9.81, 0.0]\n";
+  io::TrajectoryWriter::Species a, b;
+  a.name = "small";
+  a.material = "glass";
+  a.semi_axes = {0.001, 0.001, 0.001};
+  a.bounding_radius = 0.001;
+  a.mass = 1e-5;
+  b = a;
+  b.name = "prolate";
+  b.shape = ShapeKind::Superquadric;
+  b.semi_axes = {0.003, 0.006, 0.003};
+  b.bounding_radius = 0.006;
+  b.mass = 8e-5;
+  DrumSpec drum;
+  drum.enabled = true;
+  drum.center = {0.1, 0.2, 0.3};
+  drum.axis = {0, 0, 1};
+  drum.radius = 0.07;
+  drum.length = 0.14;
+  drum.angular_velocity = M_PI;
+  drum.start_time = 0.25;
+  {
+    auto w = io::TrajectoryWriter::create(file("w.h5"), meta, {a, b}, drum);
+    HostParticles p;
+    p.allocate(4);
+    for (int i = 0; i < 4; ++i) {
+      for (int c = 0; c < 3; ++c) {
+        p.x(i, c) = 0.01 * i + 0.001 * c;
+        p.v(i, c) = -0.1 * i;
+        p.omega(i, c) = 0.5 * c;
+      }
+      p.q(i, 0) = 1;
+      p.q(i, 1) = p.q(i, 2) = p.q(i, 3) = 0;
+      p.species(i) = i % 2;
+      p.id(i) = 7 + i;
+    }
+    w.write_frame(p, 0.5, 50000, 0.25 * M_PI);
+    w.write_frame(p, 1.0, 100000, 0.75 * M_PI);
+    w.close();
+  }
+  const io::Trajectory tr = io::open_trajectory(file("w.h5"));
+  EXPECT_EQ(tr.metadata().scene, meta.scene_text);
+  ASSERT_EQ(tr.species().size(), 2u);
+  EXPECT_EQ(tr.species()[1].name, "prolate");
+  EXPECT_EQ(tr.species()[1].shape, 1);
+  EXPECT_DOUBLE_EQ(tr.species()[1].semi_axes[1], 0.006);
+  ASSERT_TRUE(tr.drum().has_value());
+  EXPECT_DOUBLE_EQ(tr.drum()->center[2], 0.3);
+  EXPECT_DOUBLE_EQ(tr.drum()->axis[2], 1.0);
+  EXPECT_DOUBLE_EQ(tr.drum()->length, 0.14);
+  EXPECT_DOUBLE_EQ(tr.drum()->start_time, 0.25);
+  ASSERT_EQ(tr.frame_count(), 2);
+  const io::TrajectoryFrame f = tr.read_frame(1);
+  EXPECT_DOUBLE_EQ(f.time, 1.0);
+  EXPECT_EQ(f.step, 100000);
+  EXPECT_DOUBLE_EQ(f.drum_angle, 0.75 * M_PI);
+  ASSERT_EQ(f.size(), 4u);
+  EXPECT_EQ(f.id[3], 10);
+  EXPECT_EQ(f.species[3], 1);
+  EXPECT_DOUBLE_EQ(f.position[3][2], 0.032);
+  EXPECT_DOUBLE_EQ(f.velocity[2][1], -0.2);
+  EXPECT_DOUBLE_EQ(f.angular_velocity[1][2], 1.0);
+  EXPECT_DOUBLE_EQ(f.semi_axes[1][1], 0.006);
+  EXPECT_DOUBLE_EQ(f.orientation[0][0], 1.0);
 }
