@@ -44,14 +44,22 @@ def main(path):
                 a = pd.GetArray(i)
                 arrays[a.GetName()] = a.GetNumberOfComponents()
         points.append(n)
-    glyph_points = -1
+    # The steps of docs/output.md "Viewing in ParaView": Tensor Glyph, sphere glyph, scale
+    # factor 2 (the sphere source has radius 0.5), coloured by species.
+    glyph_points, glyph_arrays = -1, []
     if times:
         glyph = TensorGlyph(Input=reader, GlyphType="Sphere")
         glyph.Tensors = ["POINTS", "shape_tensor"]
+        glyph.Scalars = ["POINTS", "species"]
+        glyph.ScaleFactor = 2.0
         glyph.UpdatePipeline(times[-1])
-        glyph_points = sum(d.GetNumberOfPoints() for d in datasets(servermanager.Fetch(glyph)))
+        out = datasets(servermanager.Fetch(glyph))
+        glyph_points = sum(d.GetNumberOfPoints() for d in out)
+        for d in out:
+            pd = d.GetPointData()
+            glyph_arrays += [pd.GetArrayName(i) for i in range(pd.GetNumberOfArrays())]
     print("PVCHECK " + json.dumps({"times": times, "points": points, "arrays": arrays,
-                                   "glyph_points": glyph_points}))
+                                   "glyph_points": glyph_points, "glyph_arrays": sorted(set(glyph_arrays))}))
 
 
 if __name__ == "__main__":

@@ -108,6 +108,7 @@ TEST(ParaView, OpensTheXdmfIndex) {
   std::smatch m;
   ASSERT_TRUE(std::regex_search(json, m, std::regex("\"glyph_points\": (-?\\d+)")));
   EXPECT_GE(std::stol(m[1]), 8 * 10);
+  EXPECT_NE(json.find("\"glyph_arrays\": [\"Normals\", \"species\"]"), std::string::npos) << "glyphs not coloured by species";
 }
 
 }  // namespace
