@@ -87,11 +87,11 @@ std::string frame_name(std::int64_t k) {
 struct Series {  // per analysed frame
   std::vector<std::int64_t> index, step, particles;
   std::vector<double> time, drum_angle, revolutions;
-  std::vector<double> axial_ratio, small_per_length;            // F, F x M
-  std::vector<double> large_fraction, total_mass, large_mass;   // F x M
-  std::vector<double> angle_all, angle_species;                 // F, F x S
+  std::vector<double> axial_ratio, small_per_length;           // F, F x M
+  std::vector<double> large_fraction, total_mass, large_mass;  // F x M
+  std::vector<double> angle_all, angle_species;                // F, F x S
   std::vector<double> radial_index, filled_area, filled_cells, gamma;
-  std::vector<double> conc_small, conc_large, conc_fraction;    // F x K
+  std::vector<double> conc_small, conc_large, conc_fraction;                     // F x K
   std::vector<double> dist_small, dist_large, dist_small_area, dist_large_area;  // F x B
   std::vector<double> lacey, lacey_sigma2, lacey_sigma0_2, lacey_sigmar_2, lacey_p, lacey_mean, lacey_cells;
 };
@@ -194,8 +194,8 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
     std::vector<double> pm(pos.size());
     for (std::size_t i = 0; i < pos.size(); ++i) pm[i] = masses[sp[i]];
 
-    const double rev = omega != 0 ? std::max(0.0, f.time - start) * std::abs(omega) / (2 * M_PI)
-                                  : std::abs(f.drum_angle) / (2 * M_PI);
+    const double rev =
+        omega != 0 ? std::max(0.0, f.time - start) * std::abs(omega) / (2 * M_PI) : std::abs(f.drum_angle) / (2 * M_PI);
     ser.index.push_back(k);
     ser.step.push_back(f.step);
     ser.particles.push_back(static_cast<std::int64_t>(pos.size()));
@@ -385,8 +385,8 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
   };
   {
     Csv c(out_dir / "axial_segregation.csv",
-          {"axial segregation ratio, thesis eq. 4.1: (1/M) sum_k |n_k M / N_s - 1| over M axial bins",
-           roles_line, "axial bins: " + std::to_string(M)},
+          {"axial segregation ratio, thesis eq. 4.1: (1/M) sum_k |n_k M / N_s - 1| over M axial bins", roles_line,
+           "axial bins: " + std::to_string(M)},
           with(lead_header, {"axial_segregation_ratio"}));
     for (std::size_t i = 0; i < F; ++i) c.row(with(lead(i), {num(ser.axial_ratio[i])}));
     c.close();
@@ -419,8 +419,7 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
           {"dynamic angle of repose of the free surface (degrees; positive: rising towards +e_x, the side the "
            "wall lifts for positive angular velocity); nan: too few surface bins",
            fmt::format("fit: central {} of the bed width, bins {} R wide, surface = mean of the {} highest centres",
-                       opt.free_surface.fit_fraction, opt.free_surface.bin_width_fraction,
-                       opt.free_surface.top_count)},
+                       opt.free_surface.fit_fraction, opt.free_surface.bin_width_fraction, opt.free_surface.top_count)},
           with(lead_header, h));
     for (std::size_t i = 0; i < F; ++i) {
       std::vector<std::string> row = with(lead(i), {num(ser.angle_all[i])});
@@ -438,8 +437,8 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
                        opt.radial_segregation.radial_bins, opt.radial_segregation.angular_bins)},
           with(lead_header, {"radial_segregation_index", "filled_area_m2", "filled_cells", "gamma"}));
     for (std::size_t i = 0; i < F; ++i)
-      c.row(with(lead(i), {num(ser.radial_index[i]), num(ser.filled_area[i]), num(ser.filled_cells[i]),
-                           num(ser.gamma[i])}));
+      c.row(with(lead(i),
+                 {num(ser.radial_index[i]), num(ser.filled_area[i]), num(ser.filled_cells[i]), num(ser.gamma[i])}));
     c.close();
   }
   {
@@ -494,19 +493,16 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
           {"Lacey mixing index M = (sigma0^2 - sigma^2) / (sigma0^2 - sigmar^2) of the small number fraction over "
            "sampling cells: 0 segregated, about 1 random",
            roles_line,
-           fmt::format("cells: {} axial x {} x {} cross-section, cells with >= {} particles",
-                       lacey_opt->axial_cells, lacey_opt->cross_cells, lacey_opt->cross_cells,
-                       lacey_opt->min_particles)},
-          with(lead_header,
-               {"lacey_index", "sigma2", "sigma0_2", "sigmar_2", "p_small", "mean_per_cell", "cells"}));
+           fmt::format("cells: {} axial x {} x {} cross-section, cells with >= {} particles", lacey_opt->axial_cells,
+                       lacey_opt->cross_cells, lacey_opt->cross_cells, lacey_opt->min_particles)},
+          with(lead_header, {"lacey_index", "sigma2", "sigma0_2", "sigmar_2", "p_small", "mean_per_cell", "cells"}));
     for (std::size_t i = 0; i < F; ++i)
-      c.row(with(lead(i), {num(ser.lacey[i]), num(ser.lacey_sigma2[i]), num(ser.lacey_sigma0_2[i]),
-                           num(ser.lacey_sigmar_2[i]), num(ser.lacey_p[i]), num(ser.lacey_mean[i]),
-                           num(ser.lacey_cells[i])}));
+      c.row(with(lead(i),
+                 {num(ser.lacey[i]), num(ser.lacey_sigma2[i]), num(ser.lacey_sigma0_2[i]), num(ser.lacey_sigmar_2[i]),
+                  num(ser.lacey_p[i]), num(ser.lacey_mean[i]), num(ser.lacey_cells[i])}));
     c.close();
   }
-  if (opt.verbose)
-    fmt::print("tumbler analyze: {} frames of {} -> {}\n", F, traj_path.string(), out_dir.string());
+  if (opt.verbose) fmt::print("tumbler analyze: {} frames of {} -> {}\n", F, traj_path.string(), out_dir.string());
 
   if (opt.plots) {
     const PlotResult pr =

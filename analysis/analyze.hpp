@@ -16,9 +16,9 @@
 namespace tumbler::analysis {
 
 struct AnalyzeOptions {
-  int axial_bins = 100;                           // axial ratio and space-time maps
+  int axial_bins = 100;                            // axial ratio and space-time maps
   std::vector<double> radii_fractions{0.64, 1.0};  // r / R of the concentration annuli
-  double annulus_width_fraction = 0.1;            // annulus width / R
+  double annulus_width_fraction = 0.1;             // annulus width / R
   RadialOrigin radial_origin = RadialOrigin::DrumAxis;
   int radial_distribution_bins = 20;
   std::vector<double> snapshot_times;  // s, the nearest frame each; empty: first and last frame
@@ -26,15 +26,15 @@ struct AnalyzeOptions {
   int small_species = -1;              // -1: the species of smallest particle volume
   int large_species = -1;              // -1: the species of largest particle volume
   bool plots = true;
-  std::optional<Vec3d> gravity;        // unset: [simulation] gravity of the stored scene, else (0, 0, -1)
-  std::optional<DrumGeometry> drum;    // unset: the trajectory's /drum
+  std::optional<Vec3d> gravity;      // unset: [simulation] gravity of the stored scene, else (0, 0, -1)
+  std::optional<DrumGeometry> drum;  // unset: the trajectory's /drum
   FreeSurfaceOptions free_surface;
   RadialSegregationOptions radial_segregation;
-  std::optional<LaceyOptions> lacey;   // unset: lacey_auto_cells from the first frame
-  int frame_stride = 1;                // analyse every k-th frame (the last is always included)
-  std::string source_dir;              // checkout holding scripts/plot_analysis.py (last place searched)
+  std::optional<LaceyOptions> lacey;  // unset: lacey_auto_cells from the first frame
+  int frame_stride = 1;               // analyse every k-th frame (the last is always included)
+  std::string source_dir;             // checkout holding scripts/plot_analysis.py (last place searched)
   std::string python = "/usr/bin/python3";
-  bool verbose = true;                 // a summary on stdout, warnings on stderr
+  bool verbose = true;  // a summary on stdout, warnings on stderr
 };
 
 // Returns 0 when the numbers are written (missing plots are only a warning on stderr).

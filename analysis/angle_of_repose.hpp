@@ -27,9 +27,9 @@ struct FreeSurfaceOptions {
 };
 
 struct FreeSurfaceFit {
-  double angle_deg;          // NaN when fewer than min_bins bins hold selected particles
-  double slope = 0;          // dh/dx
-  double intercept = 0;      // m, height at x = 0 (the axis)
+  double angle_deg;            // NaN when fewer than min_bins bins hold selected particles
+  double slope = 0;            // dh/dx
+  double intercept = 0;        // m, height at x = 0 (the axis)
   std::vector<double> x;       // surface points used, one per occupied bin (m)
   std::vector<double> height;  // their heights (m)
 };

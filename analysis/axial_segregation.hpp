@@ -12,9 +12,9 @@
 namespace tumbler::analysis {
 
 struct AxialSegregation {
-  double ratio = 0;                       // Delta; NaN without small particles
-  std::vector<double> small_per_length;   // c_s per bin (1/m)
-  double mean_small_per_length = 0;       // C_s (1/m)
+  double ratio = 0;                      // Delta; NaN without small particles
+  std::vector<double> small_per_length;  // c_s per bin (1/m)
+  double mean_small_per_length = 0;      // C_s (1/m)
 };
 
 // Particles beyond an end plate count in the end bin.

@@ -55,9 +55,8 @@ ProjectedEllipse project_ellipsoid(const Vec3d& position, const std::array<doubl
 std::vector<ProjectedEllipse> cross_section_snapshot(const std::vector<Vec3d>& positions,
                                                      const std::vector<std::array<double, 4>>& orientations,
                                                      const std::vector<Vec3d>& semi_axes,
-                                                     const std::vector<std::int32_t>& species,
-                                                     const DrumGeometry& drum, const Vec3d& gravity,
-                                                     double slab_width, double slab_center) {
+                                                     const std::vector<std::int32_t>& species, const DrumGeometry& drum,
+                                                     const Vec3d& gravity, double slab_width, double slab_center) {
   const std::size_t n = positions.size();
   if (orientations.size() != n || semi_axes.size() != n || species.size() != n)
     throw Error("cross_section_snapshot", "positions, orientations, semi_axes and species differ in length");

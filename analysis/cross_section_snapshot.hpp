@@ -14,10 +14,10 @@
 namespace tumbler::analysis {
 
 struct ProjectedEllipse {
-  double x = 0, y = 0;     // centre in the cross-section (m)
-  double axial = 0;        // depth along the axis (m from the end plate at 0): draw in this order
+  double x = 0, y = 0;                    // centre in the cross-section (m)
+  double axial = 0;                       // depth along the axis (m from the end plate at 0): draw in this order
   double semi_major = 0, semi_minor = 0;  // m
-  double angle_deg = 0;    // of the major axis, from +e_x towards +e_up
+  double angle_deg = 0;                   // of the major axis, from +e_x towards +e_up
   std::int32_t species = 0;
 };
 
@@ -30,8 +30,8 @@ ProjectedEllipse project_ellipsoid(const Vec3d& position, const std::array<doubl
 std::vector<ProjectedEllipse> cross_section_snapshot(const std::vector<Vec3d>& positions,
                                                      const std::vector<std::array<double, 4>>& orientations,
                                                      const std::vector<Vec3d>& semi_axes,
-                                                     const std::vector<std::int32_t>& species,
-                                                     const DrumGeometry& drum, const Vec3d& gravity,
-                                                     double slab_width = 0, double slab_center = 0);
+                                                     const std::vector<std::int32_t>& species, const DrumGeometry& drum,
+                                                     const Vec3d& gravity, double slab_width = 0,
+                                                     double slab_center = 0);
 
 }  // namespace tumbler::analysis

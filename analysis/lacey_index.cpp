@@ -8,9 +8,8 @@
 
 namespace tumbler::analysis {
 
-LaceyIndex lacey_index(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
-                       int small_species, int large_species, const DrumGeometry& drum, const Vec3d& gravity,
-                       const LaceyOptions& opt) {
+LaceyIndex lacey_index(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species, int small_species,
+                       int large_species, const DrumGeometry& drum, const Vec3d& gravity, const LaceyOptions& opt) {
   if (positions.size() != species.size()) throw Error("lacey_index", "positions and species differ in length");
   if (opt.axial_cells < 1 || opt.cross_cells < 1) throw Error("Lacey cells", "must be >= 1 in each direction");
   const DrumFrame frame(drum, gravity);

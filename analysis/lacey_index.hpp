@@ -23,15 +23,15 @@ struct LaceyOptions {
 };
 
 struct LaceyIndex {
-  double index;              // M; NaN with no cell used or p = 0 or 1
+  double index;  // M; NaN with no cell used or p = 0 or 1
   double sigma2 = 0, sigma0_2 = 0, sigmar_2 = 0;
   double p = 0;              // small fraction over the cells used
   double mean_per_cell = 0;  // n_mean
   int cells = 0;             // cells used
 };
 
-LaceyIndex lacey_index(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
-                       int small_species, int large_species, const DrumGeometry& drum, const Vec3d& gravity,
+LaceyIndex lacey_index(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species, int small_species,
+                       int large_species, const DrumGeometry& drum, const Vec3d& gravity,
                        const LaceyOptions& options = {});
 
 // Cell counts giving cubic-ish cells holding about `target` particles when n particles of

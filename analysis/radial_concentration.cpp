@@ -35,9 +35,9 @@ void radii_of(const std::vector<Vec3d>& positions, const std::vector<std::int32_
 }  // namespace
 
 std::vector<AnnulusConcentration> concentration_at_radii(const std::vector<Vec3d>& positions,
-                                                         const std::vector<std::int32_t>& species,
-                                                         int small_species, int large_species,
-                                                         const DrumGeometry& drum, const Vec3d& gravity,
+                                                         const std::vector<std::int32_t>& species, int small_species,
+                                                         int large_species, const DrumGeometry& drum,
+                                                         const Vec3d& gravity,
                                                          const std::vector<double>& radii_fractions,
                                                          const RadialConcentrationOptions& opt) {
   if (!(opt.annulus_width_fraction > 0)) throw Error("annulus width", "must be > 0", "a fraction of R, e.g. 0.1");

@@ -26,15 +26,15 @@ struct AnnulusConcentration {
   double area = 0;                              // pi (r_outer^2 - r_inner^2), m^2
   int small_count = 0, large_count = 0;
   double small_per_area = 0, large_per_area = 0;  // counts / area (1/m^2)
-  double small_fraction = 0;  // small_count / (small_count + large_count); NaN if both are 0
+  double small_fraction = 0;                      // small_count / (small_count + large_count); NaN if both are 0
 };
 
 // radii_fractions: r / R of each annulus. Radii are clipped to R (a particle overlapping the
 // wall counts at r = R).
 std::vector<AnnulusConcentration> concentration_at_radii(const std::vector<Vec3d>& positions,
-                                                         const std::vector<std::int32_t>& species,
-                                                         int small_species, int large_species,
-                                                         const DrumGeometry& drum, const Vec3d& gravity,
+                                                         const std::vector<std::int32_t>& species, int small_species,
+                                                         int large_species, const DrumGeometry& drum,
+                                                         const Vec3d& gravity,
                                                          const std::vector<double>& radii_fractions,
                                                          const RadialConcentrationOptions& options = {});
 

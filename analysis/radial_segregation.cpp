@@ -11,7 +11,8 @@ RadialSegregation radial_segregation_index(const std::vector<Vec3d>& positions,
                                            const std::vector<std::int32_t>& species, int small_species,
                                            int large_species, const DrumGeometry& drum, const Vec3d& gravity,
                                            const RadialSegregationOptions& opt) {
-  if (positions.size() != species.size()) throw Error("radial_segregation_index", "positions and species differ in length");
+  if (positions.size() != species.size())
+    throw Error("radial_segregation_index", "positions and species differ in length");
   if (opt.radial_bins < 1 || opt.angular_bins < 1) throw Error("radial segregation bins", "must be >= 1");
   const DrumFrame frame(drum, gravity);
   const double R = frame.drum().radius;

@@ -25,7 +25,7 @@ struct RadialSegregation {
   double index;            // Delta; NaN without small or without large particles
   double filled_area = 0;  // A (m^2)
   int filled_cells = 0;
-  double gamma = 0;        // N_small / N_large
+  double gamma = 0;  // N_small / N_large
 };
 
 // Particles beyond the wall (r > R) count in the outer ring.

@@ -62,7 +62,8 @@ void ResultsFile::write(const std::string& name, const std::vector<double>& data
   if (data.size() != rows * (cols == 0 ? 1 : cols)) throw Error(path_ + ":" + name, "data size does not match shape");
   const hid_t s = H5Screate_simple(cols == 0 ? 1 : 2, dims, nullptr);
   const hid_t d = H5Dcreate2(file_, name.c_str(), H5T_IEEE_F64LE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  const herr_t rc = d < 0 ? -1 : (data.empty() ? 0 : H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()));
+  const herr_t rc =
+      d < 0 ? -1 : (data.empty() ? 0 : H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()));
   if (d >= 0) H5Dclose(d);
   H5Sclose(s);
   check(rc, path_, name, "cannot write dataset");
@@ -72,7 +73,8 @@ void ResultsFile::write(const std::string& name, const std::vector<std::int64_t>
   const hsize_t n = data.size();
   const hid_t s = H5Screate_simple(1, &n, nullptr);
   const hid_t d = H5Dcreate2(file_, name.c_str(), H5T_STD_I64LE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  const herr_t rc = d < 0 ? -1 : (data.empty() ? 0 : H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()));
+  const herr_t rc =
+      d < 0 ? -1 : (data.empty() ? 0 : H5Dwrite(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()));
   if (d >= 0) H5Dclose(d);
   H5Sclose(s);
   check(rc, path_, name, "cannot write dataset");

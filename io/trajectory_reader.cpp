@@ -112,12 +112,14 @@ Handle open_dataset(hid_t loc, const std::string& name, hsize_t rows_expected, h
   hsize_t dims[2] = {0, 0};
   const int want_rank = cols == 0 ? 1 : 2;
   if (rank != want_rank)
-    throw Error(w, "has rank " + std::to_string(rank), cols == 0 ? "rank 1" : "rank 2 with " + std::to_string(cols) + " columns");
+    throw Error(w, "has rank " + std::to_string(rank),
+                cols == 0 ? "rank 1" : "rank 2 with " + std::to_string(cols) + " columns");
   H5Sget_simple_extent_dims(s.get(), dims, nullptr);
   if (cols != 0 && dims[1] != cols)
     throw Error(w, "has " + std::to_string(dims[1]) + " columns", std::to_string(cols) + " columns");
   if (check_rows && dims[0] != rows_expected)
-    throw Error(w, "has " + std::to_string(dims[0]) + " rows", std::to_string(rows_expected) + " rows (as the other datasets)");
+    throw Error(w, "has " + std::to_string(dims[0]) + " rows",
+                std::to_string(rows_expected) + " rows (as the other datasets)");
   if (rows_out) *rows_out = dims[0];
   return d;
 }

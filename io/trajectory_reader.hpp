@@ -20,20 +20,20 @@ struct TrajectoryMetadata {
 
 struct TrajectorySpecies {
   std::string name;
-  int shape = 0;                        // 0 sphere, 1 superquadric
-  std::array<double, 3> semi_axes{};    // a, b, c (m)
+  int shape = 0;                      // 0 sphere, 1 superquadric
+  std::array<double, 3> semi_axes{};  // a, b, c (m)
   std::array<double, 2> blockiness{2, 2};
-  double bounding_radius = 0;           // m
-  double mass = 0;                      // kg
+  double bounding_radius = 0;  // m
+  double mass = 0;             // kg
   std::string material;
-  double volume() const;                // of the ellipsoid with these semi-axes: (4/3) pi a b c
+  double volume() const;  // of the ellipsoid with these semi-axes: (4/3) pi a b c
 };
 
 struct TrajectoryDrum {
   std::array<double, 3> center{}, axis{};  // centre midway between the end plates; unit axis
   double radius = 0, length = 0;
-  double angular_velocity = 0;             // rad/s about +axis
-  double start_time = 0;                   // s
+  double angular_velocity = 0;  // rad/s about +axis
+  double start_time = 0;        // s
 };
 
 // Which per-particle datasets read_frame fills (the attributes are always read).
@@ -53,14 +53,16 @@ struct TrajectoryFrame {
   std::int64_t index = 0;  // k in /frames/NNNNNN
   double time = 0;         // s
   std::int64_t step = 0;
-  double drum_angle = 0;   // rad
+  double drum_angle = 0;  // rad
   std::vector<std::int64_t> id;
   std::vector<std::int32_t> species;
   std::vector<std::array<double, 3>> position, velocity, angular_velocity;
   std::vector<std::array<double, 4>> orientation;  // (w, x, y, z), body -> world
   std::vector<std::array<double, 3>> semi_axes;
   std::vector<std::array<double, 2>> blockiness;
-  std::size_t size() const { return id.size() > 0 ? id.size() : position.size() > 0 ? position.size() : species.size(); }
+  std::size_t size() const {
+    return id.size() > 0 ? id.size() : position.size() > 0 ? position.size() : species.size();
+  }
 };
 
 // An open trajectory file (move-only; closes on destruction).

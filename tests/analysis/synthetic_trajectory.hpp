@@ -85,7 +85,9 @@ inline void attr(hid_t loc, const char* name, const T* v, hsize_t n, hid_t mem, 
   H5Sclose(s);
 }
 inline void attr_d(hid_t loc, const char* name, double v) { attr(loc, name, &v, 1, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE); }
-inline void attr_i(hid_t loc, const char* name, std::int64_t v) { attr(loc, name, &v, 1, H5T_NATIVE_INT64, H5T_STD_I64LE); }
+inline void attr_i(hid_t loc, const char* name, std::int64_t v) {
+  attr(loc, name, &v, 1, H5T_NATIVE_INT64, H5T_STD_I64LE);
+}
 inline void attr_v3(hid_t loc, const char* name, const std::array<double, 3>& v) {
   attr(loc, name, v.data(), 3, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE);
 }
@@ -127,9 +129,9 @@ inline void dataset_strings(hid_t loc, const char* name, const std::vector<std::
 // Rotation matrix of (w, x, y, z), row-major.
 inline std::array<double, 9> rotation(const std::array<double, 4>& q) {
   const double w = q[0], x = q[1], y = q[2], z = q[3];
-  return {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-          2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-          2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
+  return {1 - 2 * (y * y + z * z), 2 * (x * y - w * z),     2 * (x * z + w * y),
+          2 * (x * y + w * z),     1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+          2 * (x * z - w * y),     2 * (y * z + w * x),     1 - 2 * (x * x + y * y)};
 }
 
 }  // namespace detail

@@ -1,6 +1,4 @@
 // End-to-end tests of analysis/analyze.hpp on a tiny synthetic trajectory.
-#include "analysis/analyze.hpp"
-
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <unistd.h>
@@ -11,6 +9,7 @@
 #include <fstream>
 #include <random>
 
+#include "analysis/analyze.hpp"
 #include "analysis/axial_segregation.hpp"
 #include "analysis/plotting.hpp"
 #include "core/error.hpp"
@@ -23,21 +22,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kCsvs[] = {"axial_segregation.csv",  "space_time_large_mass_fraction.csv", "space_time_total_mass.csv",
-                       "angle_of_repose.csv",    "radial_segregation.csv",             "concentration_at_radii.csv",
-                       "radial_distribution.csv", "lacey_index.csv"};
-const char* kPngs[] = {"axial_segregation.png",      "space_time_large_mass_fraction.png",
-                       "space_time_total_mass.png",  "angle_of_repose.png",
-                       "radial_segregation.png",     "concentration_at_radii.png",
-                       "radial_distribution.png",    "lacey_index.png",
-                       "snapshot_000000.png",        "snapshot_000002.png"};
+const char* kCsvs[] = {
+    "axial_segregation.csv",  "space_time_large_mass_fraction.csv", "space_time_total_mass.csv", "angle_of_repose.csv",
+    "radial_segregation.csv", "concentration_at_radii.csv",         "radial_distribution.csv",   "lacey_index.csv"};
+const char* kPngs[] = {"axial_segregation.png",     "space_time_large_mass_fraction.png",
+                       "space_time_total_mass.png", "angle_of_repose.png",
+                       "radial_segregation.png",    "concentration_at_radii.png",
+                       "radial_distribution.png",   "lacey_index.png",
+                       "snapshot_000000.png",       "snapshot_000002.png"};
 
 class Analyze : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("tumbler_analyze_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("tumbler_analyze_" + std::to_string(getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   // TUMBLER_KEEP_TEST_OUTPUT=1 keeps the run folder (to look at the plots).
@@ -157,7 +155,7 @@ TEST_F(Analyze, WritesAnalysisFileAndCsvs) {
 // Gravity comes from the stored scene's [simulation] gravity unless the options give one.
 TEST_F(Analyze, GravityFromSceneOrOptions) {
   auto t = tiny_run();
-  t.scene = "[simulation]\ndt = 1e-5\ngravity = [0.0, 0.0, -9.81]\n";
+  t.scene = "[simulation]\ndt = 1e-5\ngravity = [0, 0, -3]  # integers, as docs/scenes.md writes them\n";
   synth::write_synthetic_trajectory((dir_ / "trajectory.h5").string(), t);
   analyze_run(dir_.string(), quiet_numbers_only());
   const std::string h5 = (dir_ / "analysis" / "analysis.h5").string();
@@ -167,7 +165,7 @@ TEST_F(Analyze, GravityFromSceneOrOptions) {
   H5Aread(a, H5T_NATIVE_DOUBLE, g);
   H5Aclose(a);
   H5Fclose(f);
-  EXPECT_DOUBLE_EQ(g[2], -9.81);
+  EXPECT_DOUBLE_EQ(g[2], -3.0);
   AnalyzeOptions o = quiet_numbers_only();
   o.gravity = Vec3d{0, 0, 9.81};  // upside down: the angle changes sign
   const auto before = read_doubles(h5, "/angle_of_repose/all_deg");

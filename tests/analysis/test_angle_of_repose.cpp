@@ -1,11 +1,10 @@
 // Tests analysis/angle_of_repose.hpp on beds with a plane free surface at a known angle.
-#include "analysis/angle_of_repose.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
+#include "analysis/angle_of_repose.hpp"
 #include "synthetic_beds.hpp"
 
 using namespace tumbler;

@@ -1,11 +1,10 @@
 // Tests analysis/axial_segregation.hpp (thesis eq. 4.1) on configurations with known answers.
-#include "analysis/axial_segregation.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
+#include "analysis/axial_segregation.hpp"
 #include "core/error.hpp"
 #include "synthetic_beds.hpp"
 

@@ -1,9 +1,9 @@
 // Tests analysis/cross_section_snapshot.hpp: shadows of ellipsoids on the cross-section.
-#include "analysis/cross_section_snapshot.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
+
+#include "analysis/cross_section_snapshot.hpp"
 
 using namespace tumbler;
 using namespace tumbler::analysis;

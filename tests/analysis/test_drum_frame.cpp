@@ -1,10 +1,9 @@
 // Tests analysis/drum_frame.hpp and analysis/species_roles.hpp.
-#include "analysis/drum_frame.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "analysis/drum_frame.hpp"
 #include "analysis/species_roles.hpp"
 #include "core/error.hpp"
 
@@ -15,7 +14,7 @@ using namespace tumbler::analysis;
 // and the axial coordinate runs 0..l between the end plates (exact up to rounding).
 TEST(DrumFrame, RightHandedFrameAndCoordinates) {
   const DrumGeometry d{{1, 2, 3}, {0, 2, 0}, 0.1, 0.4};  // axis is normalised
-  const DrumFrame f(d, {0, -1, -9.81});  // the part along the axis is dropped
+  const DrumFrame f(d, {0, -1, -9.81});                  // the part along the axis is dropped
   EXPECT_NEAR(f.axis()[1], 1.0, 1e-15);
   EXPECT_NEAR(f.e_up()[2], 1.0, 1e-12);
   EXPECT_NEAR(f.e_x()[0], -1.0, 1e-12);  // e_up x axis = z x y = -x

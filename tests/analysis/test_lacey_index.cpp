@@ -1,11 +1,10 @@
 // Tests analysis/lacey_index.hpp: 0 when segregated, ~1 when random, a hand-computed case.
-#include "analysis/lacey_index.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
+#include "analysis/lacey_index.hpp"
 #include "synthetic_beds.hpp"
 
 using namespace tumbler;

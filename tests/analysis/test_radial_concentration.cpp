@@ -1,12 +1,11 @@
 // Tests analysis/radial_concentration.hpp: annuli, counts per area, origins, distributions.
-#include "analysis/radial_concentration.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numeric>
 #include <random>
 
+#include "analysis/radial_concentration.hpp"
 #include "core/error.hpp"
 #include "synthetic_beds.hpp"
 
@@ -17,7 +16,9 @@ namespace {
 const DrumGeometry kDrum{{0, 0, 0}, {0, 1, 0}, 0.05, 0.1};
 const Vec3d kG{0, 0, -9.81};
 const DrumFrame kFrame(kDrum, kG);
-Vec3d polar(double r, double theta) { return synth::world_point(kFrame, 0.05, r * std::cos(theta), r * std::sin(theta)); }
+Vec3d polar(double r, double theta) {
+  return synth::world_point(kFrame, 0.05, r * std::cos(theta), r * std::sin(theta));
+}
 }  // namespace
 
 // Annulus edges are [r - w/2, r + w/2] clipped to [0, R]: exact arithmetic (1e-15).

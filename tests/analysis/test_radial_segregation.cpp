@@ -1,11 +1,10 @@
 // Tests analysis/radial_segregation.hpp (thesis eq. 4.2) on configurations with known answers.
-#include "analysis/radial_segregation.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
+#include "analysis/radial_segregation.hpp"
 #include "synthetic_beds.hpp"
 
 using namespace tumbler;
@@ -50,7 +49,7 @@ TEST(RadialSegregation, PureCoreAndRingGiveOne) {
 TEST(RadialSegregation, HandComputedCells) {
   const double R = kDrum.radius;
   auto at = [](double x, double y) { return synth::world_point(kFrame, 0.05, x, y); };
-  std::vector<Vec3d> p{at(0.95 * R, 0.01 * R), at(0.96 * R, 0.02 * R), at(0.97 * R, 0.01 * R),
+  std::vector<Vec3d> p{at(0.95 * R, 0.01 * R), at(0.96 * R, 0.02 * R),  at(0.97 * R, 0.01 * R),
                        at(0.98 * R, 0.02 * R), at(-0.95 * R, 0.01 * R), at(-0.96 * R, 0.02 * R)};
   std::vector<std::int32_t> s{0, 0, 0, 1, 1, 1};
   const RadialSegregation r = radial_segregation_index(p, s, 0, 1, kDrum, kG);

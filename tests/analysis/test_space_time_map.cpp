@@ -1,12 +1,11 @@
 // Tests analysis/space_time_map.hpp: mass conservation and the large-mass fraction per bin.
-#include "analysis/space_time_map.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numeric>
 #include <random>
 
+#include "analysis/space_time_map.hpp"
 #include "synthetic_beds.hpp"
 
 using namespace tumbler;

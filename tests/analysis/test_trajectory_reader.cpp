@@ -1,6 +1,4 @@
 // Tests io/trajectory_reader.hpp against the synthetic writer, which follows docs/output.md.
-#include "io/trajectory_reader.hpp"
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -8,6 +6,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "io/trajectory_reader.hpp"
 #include "io/trajectory_writer.hpp"
 #include "synthetic_trajectory.hpp"
 
@@ -19,9 +18,8 @@ namespace {
 class TrajectoryReader : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("tumbler_reader_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("tumbler_reader_" + std::to_string(getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
