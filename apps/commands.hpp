@@ -4,5 +4,25 @@
 #include <string>
 
 namespace tumbler::app {
+
+struct RunOptions {
+  std::string scene;
+  std::string out;
+  std::string backend;      // "" = fastest available
+  std::string resume;       // checkpoint path
+  bool quiet = false;       // no live progress line
+  double stop_after = -1;   // wall seconds; checkpoint and stop (testing, batch queues)
+};
+
 int cmd_info();
+int cmd_run(const RunOptions& o);
+int cmd_check(const std::string& scene, const std::string& backend, int sample_steps);
+int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride);
+
+// Exit codes.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitError = 1;      // bad input, I/O failure
+inline constexpr int kExitUnstable = 3;   // the guard stopped an unstable run
+inline constexpr int kExitInterrupted = 130;
+
 }  // namespace tumbler::app

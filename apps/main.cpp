@@ -1,3 +1,4 @@
+// The tumbler command line: run, check, analyze, info.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
@@ -12,19 +13,55 @@ int main(int argc, char** argv) {
   CLI::App app{"Tumbler: discrete element simulation of spheres and superquadrics in rotating drums"};
   app.require_subcommand(1);
   app.set_version_flag("--version", TUMBLER_VERSION);
-  auto* info = app.add_subcommand("info", "Print the version, Kokkos version, backends, threads and precisions");
   int threads = -1;
-  info->add_option("--threads", threads, "OpenMP threads");
+  const char* threads_help = "host threads for the OpenMP backend (default: OMP_NUM_THREADS or all cores)";
+
+  tumbler::app::RunOptions ro;
+  auto* run = app.add_subcommand("run", "Run a scene; writes a trajectory, checkpoints and a log into --out");
+  run->add_option("scene", ro.scene, "scene file (TOML, see docs/scenes.md)")->required()->check(CLI::ExistingFile);
+  run->add_option("--out,-o", ro.out, "output directory (created; default: the checkpoint's directory with --resume)");
+  run->add_option("--backend,-b", ro.backend, "serial, openmp or cuda (default: the fastest compiled in)")
+      ->check(CLI::IsMember({"serial", "openmp", "cuda"}));
+  run->add_option("--threads,-t", threads, threads_help)->check(CLI::PositiveNumber);
+  run->add_option("--resume,-r", ro.resume, "continue from this checkpoint (checkpoint.h5 of an earlier run)")->check(CLI::ExistingFile);
+  run->add_flag("--quiet,-q", ro.quiet, "no live progress line");
+  run->add_option("--stop-after", ro.stop_after, "stop cleanly with a checkpoint after this many wall-clock seconds");
+
+  std::string check_scene, check_backend;
+  int sample = 50;
+  auto* check = app.add_subcommand("check", "Validate a scene and print counts, time scales, memory and a run-time estimate");
+  check->add_option("scene", check_scene, "scene file")->required()->check(CLI::ExistingFile);
+  check->add_option("--backend,-b", check_backend, "backend for the timed sample")->check(CLI::IsMember({"serial", "openmp", "cuda"}));
+  check->add_option("--threads,-t", threads, threads_help)->check(CLI::PositiveNumber);
+  check->add_option("--sample-steps", sample, "steps of the timed sample (0 skips it)")->check(CLI::NonNegativeNumber);
+
+  std::string adir;
+  int bins = 100, stride = 1;
+  bool no_plots = false;
+  auto* analyze = app.add_subcommand("analyze", "Segregation measures, space-time maps and plots of a run directory");
+  analyze->add_option("dir", adir, "run directory holding trajectory.h5")->required()->check(CLI::ExistingDirectory);
+  analyze->add_option("--axial-bins", bins, "axial bins of the segregation ratio and space-time maps")->check(CLI::PositiveNumber);
+  analyze->add_option("--stride", stride, "analyse every k-th frame")->check(CLI::PositiveNumber);
+  analyze->add_flag("--no-plots", no_plots, "write the numbers only");
+
+  auto* info = app.add_subcommand("info", "Print the version, Kokkos version, backends, threads and precisions");
+  info->add_option("--threads,-t", threads, threads_help);
+
   CLI11_PARSE(app, argc, argv);
+  int rc = 0;
   try {
     tumbler::initialize_kokkos(threads);
-    int rc = 0;
     if (*info) rc = tumbler::app::cmd_info();
-    Kokkos::finalize();
-    return rc;
+    else if (*run) rc = tumbler::app::cmd_run(ro);
+    else if (*check) rc = tumbler::app::cmd_check(check_scene, check_backend, sample);
+    else if (*analyze) rc = tumbler::app::cmd_analyze(adir, bins, !no_plots, stride);
+  } catch (const tumbler::Error& e) {
+    fmt::print(stderr, "tumbler: error: {}\n", e.what());
+    rc = tumbler::app::kExitError;
   } catch (const std::exception& e) {
     fmt::print(stderr, "tumbler: error: {}\n", e.what());
-    if (Kokkos::is_initialized()) Kokkos::finalize();
-    return 1;
+    rc = tumbler::app::kExitError;
   }
+  if (Kokkos::is_initialized()) Kokkos::finalize();
+  return rc;
 }

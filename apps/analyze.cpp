@@ -1,0 +1,15 @@
+#include "analysis/analyze.hpp"
+#include "apps/commands.hpp"
+
+namespace tumbler::app {
+
+int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride) {
+  analysis::AnalyzeOptions o;
+  o.axial_bins = axial_bins;
+  o.plots = plots;
+  o.frame_stride = stride;
+  o.source_dir = TUMBLER_SOURCE_DIR;
+  return analysis::analyze_run(dir, o);
+}
+
+}  // namespace tumbler::app

@@ -1,0 +1,78 @@
+// tumbler check: validates a scene and prints what a user needs before a long run.
+#include <fmt/core.h>
+
+#include <chrono>
+
+#include "apps/commands.hpp"
+#include "apps/scene_summary.hpp"
+#include "io/scene_reader.hpp"
+#include "kernels/engine.hpp"
+#include "kernels/insertion.hpp"
+
+namespace tumbler::app {
+
+int cmd_check(const std::string& path, const std::string& backend, int sample_steps) {
+  const Scene scene = io::load_scene(path);
+  const ModelTables t = build_model_tables(scene);
+  std::vector<double> masses;
+  for (const auto& s : t.species) masses.push_back(s.mass);
+  const auto counts = species_counts(scene, masses);
+  fmt::print("scene {}: valid\n", path);
+  std::int64_t total = 0;
+  double total_mass = 0;
+  for (std::size_t k = 0; k < counts.size(); ++k) {
+    const auto& sp = t.species[k];
+    fmt::print("  species {:<12} {:>9} particles  {}  bounding radius {:.4g} m  mass {:.4g} kg  ({:.4g} kg in all)\n",
+               t.species_names[k], counts[k], sp.shape == kSphere ? "sphere" : fmt::format("superquadric {:.3g}x{:.3g}x{:.3g} m n=({:g},{:g})", sp.a, sp.b, sp.c, sp.n1, sp.n2),
+               sp.radius, sp.mass, sp.mass * double(counts[k]));
+    total += counts[k];
+    total_mass += sp.mass * double(counts[k]);
+  }
+  fmt::print("  total {} particles, {:.4g} kg\n", total, total_mass);
+  if (scene.drum.enabled) {
+    fmt::print("  drum: R = {:g} m, L = {:g} m, omega = {:.4g} rad/s (period {:.4g} s) from t = {:g} s; fill fraction {:.3f} (solid volume / drum volume)\n",
+               scene.drum.radius, scene.drum.length, scene.drum.angular_velocity,
+               scene.drum.angular_velocity != 0 ? 2 * M_PI / std::fabs(scene.drum.angular_velocity) : 0.0, scene.drum.start_time,
+               drum_fill_fraction(scene, t, counts));
+  }
+  const TimeScales ts = time_scales(scene, t);
+  const double dt = scene.simulation.dt;
+  fmt::print("  Rayleigh time {:.4g} s (species {}); dt = {:.3g} s is {:.3f} T_R\n", ts.rayleigh, ts.rayleigh_species, dt, dt / ts.rayleigh);
+  fmt::print("  Hertz contact time {:.4g} s ({} at impact velocity {:.3g} m/s); dt is 1/{:.0f} of it\n", ts.hertz, ts.hertz_pair,
+             ts.impact_velocity, ts.hertz / dt);
+  int warnings = 0;
+  if (dt > 0.2 * ts.rayleigh) {
+    fmt::print("  WARNING: dt > 0.2 T_R: the run may be unstable or inaccurate; use dt <= {:.3g} s\n", 0.2 * ts.rayleigh);
+    ++warnings;
+  }
+  if (ts.hertz / dt < 20) {
+    fmt::print("  WARNING: fewer than 20 steps per Hertz contact ({:.1f}): collisions are poorly resolved\n", ts.hertz / dt);
+    ++warnings;
+  }
+  const std::int64_t steps = std::int64_t(std::llround(scene.simulation.end_time / dt));
+  fmt::print("  steps: {} to t = {:g} s; frames every {:g} s; checkpoints every {:g} s (and every {:g} s of wall time)\n", steps,
+             scene.simulation.end_time, scene.output.every_time, scene.checkpoint.every_time, scene.checkpoint.every_wall_seconds);
+  // Memory: particle SoA (x, v, omega, f, torque, x_build: 18 reals; q: 4; species, id) plus about
+  // 8 list entries of (int + 3 reals + id) per particle, doubled for the previous list.
+  const double real = scene.simulation.precision == Precision::Double ? 8 : 4;
+  const double per_particle = 22 * real + 12 + 2 * 8 * (4 + 3 * real + 8) + 9 * real;
+  fmt::print("  memory estimate {:.1f} MiB ({:.0f} bytes per particle)\n", per_particle * double(total) / 1048576.0, per_particle);
+
+  if (sample_steps > 0 && total > 0) {
+    auto engine = make_engine(scene, backend);
+    engine->setup();
+    fmt::print("  cell size {:.4g} m, neighbour skin {:.4g} m, accumulation {}\n", engine->cell_size(), engine->skin(), engine->accumulation());
+    const auto t0 = std::chrono::steady_clock::now();
+    engine->advance(sample_steps);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double rate = double(sample_steps) * double(engine->size()) / wall;
+    // Later batches add particles: scale by the final count.
+    const double est = double(steps) * double(total) / rate;
+    fmt::print("  sample: {} steps with {} particles in {:.2f} s on {} = {:.3g} particle-steps/s; estimated run time {:.1f} min ({:.2f} h)\n",
+               sample_steps, engine->size(), wall, engine->backend(), rate, est / 60, est / 3600);
+  }
+  fmt::print("{}\n", warnings ? fmt::format("{} warning(s)", warnings) : std::string("no warnings"));
+  return 0;
+}
+
+}  // namespace tumbler::app

@@ -1,0 +1,241 @@
+// tumbler run: a scene from start (or a checkpoint) to its end time, with a live progress line,
+// a log, trajectory frames, periodic atomic checkpoints, a stability guard and clean stops on
+// SIGINT/SIGTERM.
+#include <fmt/core.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "apps/commands.hpp"
+#include "apps/scene_summary.hpp"
+#include "core/error.hpp"
+#include "core/version.hpp"
+#include "io/checkpoint.hpp"
+#include "io/scene_reader.hpp"
+#include "io/trajectory_writer.hpp"
+#include "kernels/engine.hpp"
+#include "kernels/insertion.hpp"
+
+namespace fs = std::filesystem;
+
+namespace tumbler::app {
+namespace {
+
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int s) { g_signal.store(s); }
+
+class Log {
+ public:
+  void open(const std::string& path, bool append) { f_.open(path, append ? std::ios::app : std::ios::trunc); }
+  template <class... A>
+  void say(bool to_stderr, fmt::format_string<A...> f, A&&... a) {
+    const std::string s = fmt::format(f, std::forward<A>(a)...);
+    if (to_stderr) fmt::print(stderr, "{}\n", s);
+    if (f_) { f_ << s << '\n'; f_.flush(); }
+  }
+ private:
+  std::ofstream f_;
+};
+
+void check_output_dir(const std::string& out) {
+  if (out.empty()) throw Error("--out", "no output directory given", "a directory to create or reuse, e.g. --out runs/demo");
+  std::error_code ec;
+  const fs::path p(out);
+  if (fs::exists(p, ec)) {
+    if (!fs::is_directory(p, ec)) throw Error("--out " + out, "exists and is not a directory", "a directory path");
+    if (access(out.c_str(), W_OK) != 0) throw Error("--out " + out, "is not writable", "a directory you can write to");
+    return;
+  }
+  fs::path parent = p.parent_path();
+  if (parent.empty()) parent = ".";
+  while (!fs::exists(parent, ec) && parent.has_parent_path() && parent != parent.parent_path()) parent = parent.parent_path();
+  if (!fs::is_directory(parent, ec) || access(parent.c_str(), W_OK) != 0)
+    throw Error("--out " + out, "cannot be created: '" + parent.string() + "' is not a writable directory",
+                "a path under a directory you can write to");
+}
+
+std::vector<io::TrajectoryWriter::Species> writer_species(const Scene& s, const ModelTables& t) {
+  std::vector<io::TrajectoryWriter::Species> out;
+  for (std::size_t k = 0; k < t.species.size(); ++k) {
+    const auto& sp = t.species[k];
+    io::TrajectoryWriter::Species w;
+    w.name = t.species_names[k];
+    w.material = t.material_names[sp.material];
+    w.shape = s.species[k].shape;
+    w.semi_axes = {sp.a, sp.b, sp.c};
+    w.n1 = sp.n1;
+    w.n2 = sp.n2;
+    w.bounding_radius = sp.radius;
+    w.mass = sp.mass;
+    out.push_back(w);
+  }
+  return out;
+}
+
+std::string human_time(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s < 120) return fmt::format("{:.0f} s", s);
+  if (s < 7200) return fmt::format("{:.1f} min", s / 60);
+  return fmt::format("{:.1f} h", s / 3600);
+}
+
+}  // namespace
+
+int cmd_run(const RunOptions& o) {
+  using clock = std::chrono::steady_clock;
+  Scene scene = io::load_scene(o.scene);
+  std::string out = o.out;
+  if (out.empty() && !o.resume.empty()) out = fs::path(o.resume).parent_path().string();
+  check_output_dir(out);
+
+  RunState resumed;
+  if (!o.resume.empty()) {
+    resumed = io::read_checkpoint(o.resume);
+    if (resumed.scene_text != scene.source_text)
+      throw Error("--resume " + o.resume, "the checkpoint was written for a different scene text than " + o.scene,
+                  "resume with the scene file the run was started with, unchanged");
+    const std::string want = scene.simulation.precision == Precision::Double ? "double" : "float";
+    if (!resumed.precision.empty() && resumed.precision != want)
+      throw Error("--resume " + o.resume, "checkpoint precision '" + resumed.precision + "' differs from the scene's '" + want + "'");
+  }
+
+  auto engine = make_engine(scene, o.backend);
+  const double dt = scene.simulation.dt;
+  const double end_time = scene.simulation.end_time;
+  const std::int64_t total_steps = std::int64_t(std::llround(end_time / dt));
+  const double frame_every = scene.output.every_time;
+  const double ckpt_every = scene.checkpoint.every_time;
+  double next_frame = frame_every > 0 ? frame_every : end_time;
+  double next_ckpt = ckpt_every > 0 ? ckpt_every : 1e300;
+
+  // Setup (insertion may fail on a bad scene) happens before any file is written.
+  if (o.resume.empty()) engine->setup();
+  else {
+    engine->restore(resumed);
+    next_frame = resumed.next_frame_time;
+    next_ckpt = resumed.next_checkpoint_time > 0 ? resumed.next_checkpoint_time : next_ckpt;
+  }
+
+  fs::create_directories(out);
+  const std::string traj = (fs::path(out) / "trajectory.h5").string();
+  const std::string ckpt = (fs::path(out) / "checkpoint.h5").string();
+  Log log;
+  log.open((fs::path(out) / "run.log").string(), !o.resume.empty());
+  log.say(false, "tumbler {} run {} backend {} precision {} threads {} accumulation {}", TUMBLER_VERSION, o.scene,
+          engine->backend(), engine->precision(), Kokkos::DefaultHostExecutionSpace().concurrency(), engine->accumulation());
+
+  const bool output = scene.output.enabled;
+  std::unique_ptr<io::TrajectoryWriter> writer;
+  std::int64_t last_frame_step = -1;
+  if (output) {
+    if (o.resume.empty()) {
+      io::TrajectoryWriter::Metadata meta;
+      meta.backend = engine->backend();
+      meta.precision = engine->precision();
+      meta.dt = dt;
+      meta.scene_text = scene.source_text;
+      writer = std::make_unique<io::TrajectoryWriter>(io::TrajectoryWriter::create(traj, meta, writer_species(scene, engine->tables()), scene.drum));
+      writer->write_frame(engine->host_particles(), engine->time(), engine->step(), engine->drum_angle());
+      last_frame_step = engine->step();
+    } else {
+      writer = std::make_unique<io::TrajectoryWriter>(io::TrajectoryWriter::append(traj, resumed.frames_written));
+    }
+  }
+  if (o.resume.empty()) log.say(!o.quiet, "started: {} particles, {} steps of {:g} s, output in {}", engine->size(), total_steps, dt, out);
+  else log.say(!o.quiet, "resumed from {} at t = {:g} s (step {}), {} particles", o.resume, engine->time(), engine->step(), engine->size());
+
+  auto save = [&](const char* why) {
+    if (!scene.checkpoint.enabled) return;
+    RunState st = engine->state();
+    st.frames_written = writer ? writer->frames_written() : 0;
+    st.next_frame_time = next_frame;
+    st.next_checkpoint_time = next_ckpt;
+    io::write_checkpoint(ckpt, st);
+    log.say(false, "checkpoint ({}) at t = {:g} s, step {}: {}", why, engine->time(), engine->step(), ckpt);
+  };
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  const auto t0 = clock::now();
+  auto last_ckpt_wall = t0, last_progress = t0;
+  const std::int64_t step0 = engine->step();
+  double particle_steps = 0;
+  const bool tty = isatty(fileno(stderr)) != 0;
+  const double guard = scene.numerics.guard_max_overlap;
+  const TimeScales ts = time_scales(scene, engine->tables());
+
+  while (engine->step() < total_steps) {
+    // Advance to the next event (frame, checkpoint) in chunks short enough to react to signals.
+    const double next_event = std::min(next_frame, next_ckpt);
+    std::int64_t to_event = std::int64_t(std::ceil((next_event - engine->time()) / dt - 1e-6));
+    std::int64_t chunk = std::max<std::int64_t>(1, std::min<std::int64_t>({to_event, total_steps - engine->step(), 200}));
+    const std::size_t n_before = engine->size();
+    engine->advance(chunk);
+    particle_steps += double(chunk) * double(std::max(n_before, engine->size()));
+    const StepReport& rep = engine->report();
+    if (rep.nonfinite > 0 || rep.max_overlap_ratio > guard) {
+      const std::string what = rep.nonfinite > 0 ? fmt::format("{} particles have non-finite velocities", rep.nonfinite)
+                                                 : fmt::format("an overlap of {:.1f}% of the smaller radius (limit {:.0f}%)",
+                                                               100 * rep.max_overlap_ratio, 100 * guard);
+      log.say(true,
+              "tumbler: error: the run is unstable at step {} (t = {:g} s): {}, worst at particle id {}.\n"
+              "  Likely cause: the time step {:g} s is too large for the contact stiffness ({:.2f} of the Rayleigh time {:.3g} s, "
+              "{:.3f} of the Hertz contact time {:.3g} s) or particles were inserted overlapping.\n"
+              "  Remedy: use dt <= {:.3g} s (0.2 T_R), or a softer youngs_modulus; resume from the last good checkpoint {} after fixing.",
+              engine->step(), engine->time(), what, rep.worst_particle_id, dt, dt / ts.rayleigh, ts.rayleigh, dt / ts.hertz,
+              ts.hertz, 0.2 * ts.rayleigh, scene.checkpoint.enabled ? ckpt : std::string("(checkpoints are off)"));
+      return kExitUnstable;
+    }
+    const double t = engine->time();
+    if (output && t >= next_frame - 0.5 * dt) {
+      writer->write_frame(engine->host_particles(), t, engine->step(), engine->drum_angle());
+      last_frame_step = engine->step();
+      while (next_frame <= t + 0.5 * dt) next_frame += frame_every > 0 ? frame_every : end_time;
+    }
+    const auto now = clock::now();
+    const double wall = std::chrono::duration<double>(now - t0).count();
+    bool ckpt_due = t >= next_ckpt - 0.5 * dt;
+    if (ckpt_due) while (next_ckpt <= t + 0.5 * dt) next_ckpt += ckpt_every;
+    if (std::chrono::duration<double>(now - last_ckpt_wall).count() >= scene.checkpoint.every_wall_seconds) ckpt_due = true;
+    if (ckpt_due) { save("periodic"); last_ckpt_wall = now; }
+    if (o.stop_after >= 0 && wall >= o.stop_after) g_signal.store(-1);
+    if (g_signal.load() != 0) {
+      const int sig = g_signal.load();
+      if (!ckpt_due) save(sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "stop");
+      log.say(true, "\ntumbler: stopped at t = {:g} s (step {}) by {}; checkpoint written.\n  Resume with: tumbler run {} --out {} --resume {}",
+              t, engine->step(), sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "--stop-after", o.scene, out, ckpt);
+      return sig == SIGTERM ? 143 : kExitInterrupted;
+    }
+    if (!o.quiet && (std::chrono::duration<double>(now - last_progress).count() >= 1.0 || engine->step() >= total_steps)) {
+      last_progress = now;
+      const double rate = particle_steps / std::max(wall, 1e-9);
+      const double steps_per_s = double(engine->step() - step0) / std::max(wall, 1e-9);
+      const double eta = double(total_steps - engine->step()) / std::max(steps_per_s, 1e-9);
+      const std::string line = fmt::format("t = {:.4f} s ({:5.1f}%)  {} particles  {:.3g} particle-steps/s  {} contacts  ETA {}",
+                                           t, 100.0 * double(engine->step()) / double(total_steps), engine->size(), rate,
+                                           rep.contacts + rep.wall_contacts, human_time(eta));
+      if (tty) fmt::print(stderr, "\r{}   ", line);
+      else fmt::print(stderr, "{}\n", line);
+    }
+  }
+  if (!o.quiet && tty) fmt::print(stderr, "\n");
+  if (output && last_frame_step != engine->step()) {
+    // The last frame is the end state.
+    writer->write_frame(engine->host_particles(), engine->time(), engine->step(), engine->drum_angle());
+  }
+  save("end");
+  const double wall = std::chrono::duration<double>(clock::now() - t0).count();
+  log.say(true, "finished: t = {:g} s, {} steps in {:.1f} s wall, {:.3g} particle-steps/s ({} backend, {} threads, {})",
+          engine->time(), engine->step() - step0, wall, particle_steps / std::max(wall, 1e-9), engine->backend(),
+          Kokkos::DefaultHostExecutionSpace().concurrency(), engine->precision());
+  log.say(true, "outputs: {}{}", out, output ? " (trajectory.h5, trajectory.xdmf for ParaView, checkpoint.h5, run.log)" : "");
+  return kExitOk;
+}
+
+}  // namespace tumbler::app

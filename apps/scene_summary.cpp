@@ -1,0 +1,65 @@
+#include "apps/scene_summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "shapes/mass_properties.hpp"
+
+namespace tumbler::app {
+
+TimeScales time_scales(const Scene& s, const ModelTables& t) {
+  TimeScales ts;
+  ts.rayleigh = 1e300;
+  for (std::size_t k = 0; k < t.species.size(); ++k) {
+    const auto& sp = t.species[k];
+    const auto& m = s.materials[sp.material];
+    const double g = m.youngs_modulus / (2 * (1 + m.poisson_ratio));
+    const double r = std::min(sp.a, std::min(sp.b, sp.c));
+    const double tr = M_PI * r * std::sqrt(m.density / g) / (0.1631 * m.poisson_ratio + 0.8766);
+    if (tr < ts.rayleigh) { ts.rayleigh = tr; ts.rayleigh_species = t.species_names[k]; }
+  }
+  // Characteristic impact velocity: the drum's wall speed, the insertion velocity, or the
+  // free fall across the drum (or insertion region) — whichever is largest.
+  double v = 0;
+  const double g = std::sqrt(s.simulation.gravity[0] * s.simulation.gravity[0] + s.simulation.gravity[1] * s.simulation.gravity[1] +
+                             s.simulation.gravity[2] * s.simulation.gravity[2]);
+  if (s.drum.enabled) {
+    v = std::max(v, std::fabs(s.drum.angular_velocity) * s.drum.radius);
+    v = std::max(v, std::sqrt(2 * g * 2 * s.drum.radius));
+  } else {
+    const auto& r = s.insertion.region;
+    const double h = r.kind == RegionSpec::Kind::Box ? std::fabs(r.hi[2] - r.lo[2]) + std::fabs(r.hi[2]) : 2 * r.radius;
+    v = std::max(v, std::sqrt(2 * g * std::max(h, 1e-3)));
+  }
+  v = std::max(v, std::sqrt(s.insertion.velocity[0] * s.insertion.velocity[0] + s.insertion.velocity[1] * s.insertion.velocity[1] +
+                            s.insertion.velocity[2] * s.insertion.velocity[2]));
+  if (v <= 0) v = 1;
+  ts.impact_velocity = v;
+  ts.hertz = 1e300;
+  auto consider = [&](double mstar, double rstar, double ystar, const std::string& name) {
+    const double tc = 2.868 * std::pow(mstar * mstar / (rstar * ystar * ystar * v), 0.2);
+    if (tc < ts.hertz) { ts.hertz = tc; ts.hertz_pair = name; }
+  };
+  for (std::size_t a = 0; a < t.species.size(); ++a) {
+    const auto& A = t.species[a];
+    const double ra = std::min(A.a, std::min(A.b, A.c));
+    for (std::size_t b = a; b < t.species.size(); ++b) {
+      const auto& B = t.species[b];
+      const double rb = std::min(B.a, std::min(B.b, B.c));
+      consider(A.mass * B.mass / (A.mass + B.mass), ra * rb / (ra + rb), t.pairs[A.material][B.material].youngs_star,
+               t.species_names[a] + "–" + t.species_names[b]);
+    }
+    for (std::size_t m = 0; m < t.pairs.size(); ++m)
+      consider(A.mass, ra, t.pairs[A.material][m].youngs_star, t.species_names[a] + "–wall(" + t.material_names[m] + ")");
+  }
+  return ts;
+}
+
+double drum_fill_fraction(const Scene& s, const ModelTables& t, const std::vector<std::int64_t>& counts) {
+  if (!s.drum.enabled) return 0;
+  double v = 0;
+  for (std::size_t k = 0; k < counts.size(); ++k) v += double(counts[k]) * t.species[k].mass / s.materials[t.species[k].material].density;
+  return v / (M_PI * s.drum.radius * s.drum.radius * s.drum.length);
+}
+
+}  // namespace tumbler::app
