@@ -25,7 +25,9 @@ struct Fnv1a {
     for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
   }
   template <class T>
-  void pod(const T& x) { bytes(&x, sizeof x); }
+  void pod(const T& x) {
+    bytes(&x, sizeof x);
+  }
   template <class T>
   void vec(const std::vector<T>& v) {
     pod(std::uint64_t(v.size()));
@@ -174,8 +176,7 @@ void write_file(const std::string& file, const RunState& s) {
     const h5::Where wg{file + ": /history"};
     h5::write_attr(g, "width", std::int32_t(hst.width), wg);
     write_vec(g, "owner_id", H5T_STD_I64LE, H5T_NATIVE_INT64, hst.owner_id, {hsize_t(hst.owner_id.size())}, wg);
-    write_vec(g, "partner_id", H5T_STD_I64LE, H5T_NATIVE_INT64, hst.partner_id, {hsize_t(hst.partner_id.size())},
-              wg);
+    write_vec(g, "partner_id", H5T_STD_I64LE, H5T_NATIVE_INT64, hst.partner_id, {hsize_t(hst.partner_id.size())}, wg);
     write_vec(g, "values", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, hst.values, {hsize_t(hst.values.size())}, wg);
   }
   h5::check_status(H5Fflush(f, H5F_SCOPE_GLOBAL), w, "", "cannot flush the checkpoint file");
@@ -204,8 +205,8 @@ void write_checkpoint(const std::string& path, const RunState& state) {
 }
 
 RunState read_checkpoint(const std::string& path) {
-  const std::string valid = "a checkpoint.h5 written by `tumbler run` (format " + std::string(kFormat) +
-                            ", version " + std::to_string(kCheckpointVersion) + ")";
+  const std::string valid = "a checkpoint.h5 written by `tumbler run` (format " + std::string(kFormat) + ", version " +
+                            std::to_string(kCheckpointVersion) + ")";
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw Error(path, "checkpoint file does not exist", valid);
   if (!std::filesystem::is_regular_file(path, ec)) throw Error(path, "checkpoint path is not a regular file", valid);
@@ -219,8 +220,7 @@ RunState read_checkpoint(const std::string& path) {
   RunState s;
   try {
     if (H5Aexists(f, "format") <= 0 || h5::read_attr_string(f, "format", w) != kFormat)
-      throw Error(path, "HDF5 file is not a Tumbler checkpoint (no format = \"" + std::string(kFormat) + "\")",
-                  valid);
+      throw Error(path, "HDF5 file is not a Tumbler checkpoint (no format = \"" + std::string(kFormat) + "\")", valid);
     const std::int32_t version = h5::read_attr_int32(f, "version", w);
     if (version != kCheckpointVersion)
       throw Error(path,
@@ -283,8 +283,7 @@ RunState read_checkpoint(const std::string& path) {
       std::vector<hsize_t> vals{hsize_t(hst.owner_id.size()) * hsize_t(hst.width < 0 ? 0 : hst.width)};
       hst.values = h5::read_dataset<double>(g, "values", H5T_NATIVE_DOUBLE, vals, wg);
     }
-    if (checksum(s, p) != stored_sum)
-      throw Error(path, "checksum mismatch: the checkpoint is corrupt", valid);
+    if (checksum(s, p) != stored_sum) throw Error(path, "checksum mismatch: the checkpoint is corrupt", valid);
 
     auto& hp = s.particles;
     hp.allocate(p.n);
@@ -301,7 +300,8 @@ RunState read_checkpoint(const std::string& path) {
   } catch (const Error& e) {
     // Errors from the helpers name the object but not what to do about it.
     if (!e.valid().empty()) throw;
-    throw Error(e.where().empty() ? path : e.where(), e.problem() + " (the checkpoint is incomplete or corrupt)", valid);
+    throw Error(e.where().empty() ? path : e.where(), e.problem() + " (the checkpoint is incomplete or corrupt)",
+                valid);
   }
   return s;
 }

@@ -5,7 +5,6 @@
 #include "io/scene_reader.hpp"
 
 #include <fmt/format.h>
-
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -68,16 +67,26 @@ std::string num(double x) { return fmt::format("{}", x); }
 
 std::string type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::table: return "table";
-    case toml::node_type::array: return "array";
-    case toml::node_type::string: return "string";
-    case toml::node_type::integer: return "integer";
-    case toml::node_type::floating_point: return "float";
-    case toml::node_type::boolean: return "boolean";
-    case toml::node_type::date: return "date";
-    case toml::node_type::time: return "time";
-    case toml::node_type::date_time: return "date-time";
-    default: return "nothing";
+    case toml::node_type::table:
+      return "table";
+    case toml::node_type::array:
+      return "array";
+    case toml::node_type::string:
+      return "string";
+    case toml::node_type::integer:
+      return "integer";
+    case toml::node_type::floating_point:
+      return "float";
+    case toml::node_type::boolean:
+      return "boolean";
+    case toml::node_type::date:
+      return "date";
+    case toml::node_type::time:
+      return "time";
+    case toml::node_type::date_time:
+      return "date-time";
+    default:
+      return "nothing";
   }
 }
 
@@ -126,9 +135,7 @@ struct Interval {
   double hi = std::numeric_limits<double>::infinity();
   bool lo_open = true, hi_open = true;
 
-  bool contains(double x) const {
-    return (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
-  }
+  bool contains(double x) const { return (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi); }
   std::string text() const {
     const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
     if (has_lo && has_hi)
@@ -145,9 +152,7 @@ Interval open(double a, double b) { return {a, b, true, true}; }
 Interval closed(double a, double b) { return {a, b, false, false}; }
 Interval open_closed(double a, double b) { return {a, b, true, false}; }
 
-std::string with_unit(const std::string& s, const char* unit) {
-  return (unit && *unit) ? s + " (" + unit + ")" : s;
-}
+std::string with_unit(const std::string& s, const char* unit) { return (unit && *unit) ? s + " (" + unit + ")" : s; }
 
 // One TOML table with its key path ("species[1]", "wall.drum", "" for the root).
 class Section {
@@ -191,9 +196,12 @@ class Section {
     if (!n) return std::nullopt;
     const std::string valid = with_unit(iv.text(), unit);
     double x;
-    if (auto i = n->as_integer()) x = double(i->get());
-    else if (auto f = n->as_floating_point()) x = f->get();
-    else fail(key, "expected a number, got " + a_type(*n), valid);
+    if (auto i = n->as_integer())
+      x = double(i->get());
+    else if (auto f = n->as_floating_point())
+      x = f->get();
+    else
+      fail(key, "expected a number, got " + a_type(*n), valid);
     if (!std::isfinite(x)) fail(key, "must be finite", valid);
     if (!iv.contains(x)) fail(key, "out of range", valid);
     return x;
@@ -268,9 +276,12 @@ class Section {
     std::array<double, K> out{};
     for (std::size_t i = 0; i < K; ++i) {
       const toml::node& e = *a->get(i);
-      if (auto in = e.as_integer()) out[i] = double(in->get());
-      else if (auto f = e.as_floating_point()) out[i] = f->get();
-      else fail(key, fmt::format("element {} is {}, expected a number", i, a_type(e)), valid);
+      if (auto in = e.as_integer())
+        out[i] = double(in->get());
+      else if (auto f = e.as_floating_point())
+        out[i] = f->get();
+      else
+        fail(key, fmt::format("element {} is {}, expected a number", i, a_type(e)), valid);
       if (!std::isfinite(out[i])) fail(key, fmt::format("element {} is not finite", i), valid);
       if (!iv.contains(out[i])) fail(key, fmt::format("element {} = {} is out of range", i, num(out[i])), valid);
     }
@@ -388,8 +399,8 @@ void read_interactions(const Section& root, Scene& sc) {
   for (std::size_t i = 0; i < tabs.size(); ++i) {
     Section s(root.ctx(), *tabs[i], fmt::format("interaction[{}]", i),
               {"materials", "restitution", "friction", "rolling_friction"});
-    const std::string valid = "an array of two material names, e.g. [\"glass\", \"steel\"]; known: " +
-                              quoted_list(names);
+    const std::string valid =
+        "an array of two material names, e.g. [\"glass\", \"steel\"]; known: " + quoted_list(names);
     const toml::node* n = s.node("materials");
     if (!n) s.missing("materials", valid);
     auto a = n->as_array();
@@ -488,7 +499,8 @@ void read_planes(const Section& wall, Scene& sc) {
       s.fail(hu ? "half_length_v" : "half_length_u", "a finite plane needs both half_length_u and half_length_v",
              "both (m, > 0) for a finite rectangle, neither for an infinite plane");
     if (!hu && s.has("u_axis"))
-      s.fail("u_axis", "u_axis is only used by a finite plane", "give half_length_u and half_length_v too, or drop u_axis");
+      s.fail("u_axis", "u_axis is only used by a finite plane",
+             "give half_length_u and half_length_v too, or drop u_axis");
     if (hu) {
       p.finite = true;
       p.half_length_u = s.req_real("half_length_u", gt(0), "m");
@@ -533,12 +545,14 @@ void read_drum(const Section& wall, Scene& sc) {
   for (const char* k : speed_keys)
     if (s.has(k)) given.push_back(k);
   const std::string valid = "exactly one of period (s, > 0), rpm (turns per minute) or angular_velocity (rad/s)";
-  if (given.empty())
-    throw Error(s.ctx().where("wall.drum.period", s.line()), "the drum speed is missing", valid);
+  if (given.empty()) throw Error(s.ctx().where("wall.drum.period", s.line()), "the drum speed is missing", valid);
   if (given.size() > 1) s.fail(given[1], "the drum speed is given twice (" + join(given, " and ") + ")", valid);
-  if (given[0] == "period") d.angular_velocity = 2 * kPi / s.req_real("period", gt(0), "s");
-  else if (given[0] == "rpm") d.angular_velocity = s.req_real("rpm", any_real(), "turns per minute") * 2 * kPi / 60;
-  else d.angular_velocity = s.req_real("angular_velocity", any_real(), "rad/s");
+  if (given[0] == "period")
+    d.angular_velocity = 2 * kPi / s.req_real("period", gt(0), "s");
+  else if (given[0] == "rpm")
+    d.angular_velocity = s.req_real("rpm", any_real(), "turns per minute") * 2 * kPi / 60;
+  else
+    d.angular_velocity = s.req_real("angular_velocity", any_real(), "rad/s");
   d.start_time = s.real("start_time", d.start_time, ge(0), "s");
 }
 
@@ -550,8 +564,9 @@ void read_insertion(const Section& root, Scene& sc) {
   InsertionSpec& in = sc.insertion;
   const toml::table* rt = s.table("region");
   if (!rt)
-    s.missing("region", "region = { type = \"box\", lo = [..], hi = [..] } or "
-                        "{ type = \"cylinder\", center = [..], axis = [..], radius = .., length = .. }");
+    s.missing("region",
+              "region = { type = \"box\", lo = [..], hi = [..] } or "
+              "{ type = \"cylinder\", center = [..], axis = [..], radius = .., length = .. }");
   {
     // The type decides which keys are valid, so read it before the unknown-key check.
     Section probe(root.ctx(), *rt, "insertion.region", {"type", "lo", "hi", "center", "axis", "radius", "length"});
@@ -611,15 +626,15 @@ void read_numerics(const Section& root, Scene& sc) {
              "sort_particles", "guard_max_overlap"});
   NumericsSpec& n = sc.numerics;
   n.skin = s.real("skin", n.skin, ge(0), "m");
-  n.accumulation = Accumulation(s.choice("accumulation", int(n.accumulation),
-                                         {"auto", "half_atomic", "half_scatter", "full"}));
+  n.accumulation =
+      Accumulation(s.choice("accumulation", int(n.accumulation), {"auto", "half_atomic", "half_scatter", "full"}));
   n.damping = DampingForm(s.choice("damping", int(n.damping), {"liggghts", "exact"}));
   n.newton_tolerance = s.real("newton_tolerance", n.newton_tolerance, open(0, 1), "relative to the particle size");
   n.newton_max_iterations = int(s.integer("newton_max_iterations", n.newton_max_iterations, 1, 1000));
   n.curvature = CurvatureRule(s.choice("curvature", int(n.curvature), {"mean", "gaussian", "bounding"}));
   n.sort_particles = s.boolean("sort_particles", n.sort_particles);
-  n.guard_max_overlap = s.real("guard_max_overlap", n.guard_max_overlap, open_closed(0, 1),
-                               "fraction of the smaller radius");
+  n.guard_max_overlap =
+      s.real("guard_max_overlap", n.guard_max_overlap, open_closed(0, 1), "fraction of the smaller radius");
 }
 
 // ---- cross-section checks ---------------------------------------------------------------------
@@ -685,7 +700,8 @@ void check_consistency(const Context& ctx, const toml::table& root, Scene& sc) {
                     std::string(k) + " is only used with species mass fractions; these species give count",
                     "drop insertion." + std::string(k) + ", or give mass_fraction for every species");
   } else if (total > 0) {
-    throw Error(ctx.where("insertion", 0), fmt::format("{} particles to insert but there is no [insertion] table", total),
+    throw Error(ctx.where("insertion", 0),
+                fmt::format("{} particles to insert but there is no [insertion] table", total),
                 "an [insertion] table with a region");
   }
 

@@ -26,11 +26,20 @@ std::string xml_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -40,8 +49,10 @@ std::string xml_escape(const std::string& s) {
 void shape_tensor(const double q_in[4], const Vec3d& abc, double out[9]) {
   double w = q_in[0], x = q_in[1], y = q_in[2], z = q_in[3];
   const double n = std::sqrt(w * w + x * x + y * y + z * z);
-  if (n > 0) w /= n, x /= n, y /= n, z /= n;
-  else w = 1, x = y = z = 0;
+  if (n > 0)
+    w /= n, x /= n, y /= n, z /= n;
+  else
+    w = 1, x = y = z = 0;
   const double R[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
                           {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
                           {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}};
@@ -104,8 +115,7 @@ TrajectoryWriter TrajectoryWriter::create(const std::string& path, const Metadat
   {
     h5::Handle g = h5::create_group(f, "metadata", w);
     const h5::Where wg{path + ": /metadata"};
-    h5::write_attr(g, "code_version", meta.code_version.empty() ? std::string(TUMBLER_VERSION) : meta.code_version,
-                   wg);
+    h5::write_attr(g, "code_version", meta.code_version.empty() ? std::string(TUMBLER_VERSION) : meta.code_version, wg);
     h5::write_attr(g, "kokkos_version", meta.kokkos_version.empty() ? kokkos_version_string() : meta.kokkos_version,
                    wg);
     h5::write_attr(g, "backend", meta.backend, wg);

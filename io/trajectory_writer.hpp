@@ -27,8 +27,8 @@ class TrajectoryWriter {
   struct Species {
     std::string name, material;
     ShapeKind shape = ShapeKind::Sphere;
-    Vec3d semi_axes{0, 0, 0};  // a, b, c (m); a = b = c = radius for a sphere
-    double n1 = 2, n2 = 2;     // blockiness
+    Vec3d semi_axes{0, 0, 0};    // a, b, c (m); a = b = c = radius for a sphere
+    double n1 = 2, n2 = 2;       // blockiness
     double bounding_radius = 0;  // m
     double mass = 0;             // kg
   };

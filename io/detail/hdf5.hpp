@@ -251,7 +251,8 @@ std::vector<T> read_dataset(hid_t loc, const std::string& name, hid_t mem_type, 
   hsize_t n = 1;
   for (hsize_t k : got) n *= k;
   std::vector<T> out(n);
-  if (n > 0) check_status(H5Dread(d, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), w, name, "cannot read dataset");
+  if (n > 0)
+    check_status(H5Dread(d, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), w, name, "cannot read dataset");
   return out;
 }
 

@@ -2,7 +2,6 @@
 // -0.0 and subnormals), writing is atomic (a stale .tmp never affects the checkpoint), and every
 // kind of bad file is a tumbler::Error that names the file.
 #include <gtest/gtest.h>
-
 #include <hdf5.h>
 
 #include <cmath>

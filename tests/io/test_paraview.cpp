@@ -3,7 +3,6 @@
 // particle, every documented array with its component count, and a working Tensor Glyph.
 // Skipped, with the reason, when pvpython is not installed (Debian: python3-paraview).
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <cmath>
@@ -45,9 +44,10 @@ std::string run(const std::string& cmd, int& rc) {
 TEST(ParaView, OpensTheXdmfIndex) {
   const std::string pvpython = find_pvpython();
   if (pvpython.empty()) GTEST_SKIP() << "pvpython not found (install python3-paraview, or set TUMBLER_PVPYTHON)";
+  // TUMBLER_SOURCE_DIR when set, else the folder of this source file.
   const char* src = std::getenv("TUMBLER_SOURCE_DIR");
-  if (!src) GTEST_SKIP() << "TUMBLER_SOURCE_DIR not set (run through ctest): pv_check.py cannot be found";
-  const std::string script = std::string(src) + "/tests/io/pv_check.py";
+  const std::string script =
+      src ? std::string(src) + "/tests/io/pv_check.py" : (fs::path(__FILE__).parent_path() / "pv_check.py").string();
   ASSERT_TRUE(fs::exists(script)) << script;
 
   const fs::path dir = fs::absolute(fs::path(::testing::TempDir()) / "tumbler_test_paraview");
@@ -87,9 +87,9 @@ TEST(ParaView, OpensTheXdmfIndex) {
   }
 
   int rc = 0;
-  const std::string out =
-      run("timeout 120 " + pvpython + " --force-offscreen-rendering " + script + " " + dir.string() + "/trajectory.xdmf 2>&1",
-          rc);
+  const std::string out = run("timeout 120 " + pvpython + " --force-offscreen-rendering " + script + " " +
+                                  dir.string() + "/trajectory.xdmf 2>&1",
+                              rc);
   const auto at = out.find("PVCHECK ");
   ASSERT_NE(at, std::string::npos) << "pvpython (rc " << rc << ") printed no result:\n" << out;
   const std::string json = out.substr(at + 8, out.find('\n', at) - at - 8);
@@ -99,16 +99,17 @@ TEST(ParaView, OpensTheXdmfIndex) {
   EXPECT_NE(json.find("\"times\": [0.0, 0.5, 1.0, 1.5]"), std::string::npos);
   EXPECT_NE(json.find("\"points\": [0, 3, 5, 8]"), std::string::npos);
   // Every documented array, with its component count.
-  const std::map<std::string, int> arrays = {{"id", 1},        {"species", 1},     {"velocity", 3},
-                                             {"angular_velocity", 3}, {"orientation", 4}, {"semi_axes", 3},
-                                             {"blockiness", 2}, {"shape_tensor", 9}};
+  const std::map<std::string, int> arrays = {
+      {"id", 1},          {"species", 1},   {"velocity", 3},   {"angular_velocity", 3},
+      {"orientation", 4}, {"semi_axes", 3}, {"blockiness", 2}, {"shape_tensor", 9}};
   for (const auto& [name, comps] : arrays)
     EXPECT_NE(json.find("\"" + name + "\": " + std::to_string(comps)), std::string::npos) << name;
   // Tensor Glyph of the last frame produced geometry (8 particles x a sphere each).
   std::smatch m;
   ASSERT_TRUE(std::regex_search(json, m, std::regex("\"glyph_points\": (-?\\d+)")));
   EXPECT_GE(std::stol(m[1]), 8 * 10);
-  EXPECT_NE(json.find("\"glyph_arrays\": [\"Normals\", \"species\"]"), std::string::npos) << "glyphs not coloured by species";
+  EXPECT_NE(json.find("\"glyph_arrays\": [\"Normals\", \"species\"]"), std::string::npos)
+      << "glyphs not coloured by species";
 }
 
 }  // namespace

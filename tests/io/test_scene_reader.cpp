@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -53,8 +54,8 @@ std::string make_scene(const std::map<std::string, std::string>& replace) {
 
 struct BadCase {
   const char* label;
-  const char* section;      // section of kBase replaced by `text`
-  const char* text;         // "#!" marks the line the message must name (if any)
+  const char* section;              // section of kBase replaced by `text`
+  const char* text;                 // "#!" marks the line the message must name (if any)
   std::vector<const char*> expect;  // substrings of the message: the key, a hint of what is valid
 };
 
@@ -65,241 +66,329 @@ const char* kTwoCountSpecies =
 const std::vector<BadCase> kBadCases = {
     // --- malformed TOML and structure
     {"malformed_toml", "simulation", "[simulation]\ndt = = 1e-5 #!\nend_time = 1\n", {"malformed TOML", "TOML"}},
-    {"unterminated_string", "materials", "[[material]]\nname = \"glass #!\nyoungs_modulus = 1e8\n",
-     {"malformed TOML"}},
+    {"unterminated_string", "materials", "[[material]]\nname = \"glass #!\nyoungs_modulus = 1e8\n", {"malformed TOML"}},
     {"unknown_top_level", "extra", "[numerik] #!\nskin = 0.001\n", {"numerik", "did you mean 'numerics'?"}},
-    {"unknown_key_material", "materials",
+    {"unknown_key_material",
+     "materials",
      "[[material]]\nname = \"glass\"\nyoungs_modulos = 1e8 #!\n[[material]]\nname = \"steel\"\nyoungs_modulus = 1e9\n",
      {"material[0].youngs_modulos", "did you mean 'youngs_modulus'?", "youngs_modulus"}},
-    {"unknown_key_drum", "walls",
+    {"unknown_key_drum",
+     "walls",
      "[wall.drum]\nradius = 0.07\nlenght = 0.14 #!\nmantle_material = \"steel\"\nperiod = 2\n",
      {"wall.drum.lenght", "did you mean 'length'?"}},
     {"simulation_not_table", "simulation", "simulation = 5 #!\n", {"simulation", "expected a table"}},
     {"missing_simulation", "simulation", "", {"simulation", "dt and end_time"}},
-    {"species_not_array", "species",
+    {"species_not_array",
+     "species",
      "[species] #!\nname = \"small\"\nradius = 0.002\nmaterial = \"glass\"\ncount = 3\n",
      {"species", "array of tables", "[[species]]"}},
     // --- [simulation]
-    {"dt_string", "simulation", "[simulation]\ndt = \"fast\" #!\nend_time = 1\n",
+    {"dt_string",
+     "simulation",
+     "[simulation]\ndt = \"fast\" #!\nend_time = 1\n",
      {"simulation.dt", "\"fast\"", "expected a number", "> 0"}},
     {"dt_zero", "simulation", "[simulation]\ndt = 0 #!\nend_time = 1\n", {"simulation.dt", "value 0", "> 0", "(s)"}},
     {"dt_negative", "simulation", "[simulation]\ndt = -1e-5 #!\nend_time = 1\n", {"simulation.dt", "-1e-05", "> 0"}},
     {"dt_nan", "simulation", "[simulation]\ndt = nan #!\nend_time = 1\n", {"simulation.dt", "finite"}},
     {"dt_missing", "simulation", "[simulation] #!\nend_time = 1\n", {"simulation.dt", "required", "> 0"}},
     {"dt_above_end_time", "simulation", "[simulation]\ndt = 2 #!\nend_time = 1\n", {"simulation.dt", "end_time"}},
-    {"end_time_negative", "simulation", "[simulation]\ndt = 1e-5\nend_time = -1 #!\n",
-     {"simulation.end_time", "> 0"}},
-    {"gravity_two_numbers", "simulation", "[simulation]\ndt = 1e-5\nend_time = 1\ngravity = [0, -9.81] #!\n",
+    {"end_time_negative", "simulation", "[simulation]\ndt = 1e-5\nend_time = -1 #!\n", {"simulation.end_time", "> 0"}},
+    {"gravity_two_numbers",
+     "simulation",
+     "[simulation]\ndt = 1e-5\nend_time = 1\ngravity = [0, -9.81] #!\n",
      {"simulation.gravity", "has 2 elements", "3 numbers"}},
-    {"gravity_string_element", "simulation", "[simulation]\ndt = 1e-5\nend_time = 1\ngravity = [0, \"a\", 1] #!\n",
+    {"gravity_string_element",
+     "simulation",
+     "[simulation]\ndt = 1e-5\nend_time = 1\ngravity = [0, \"a\", 1] #!\n",
      {"simulation.gravity", "element 1", "3 numbers"}},
-    {"precision_unknown", "simulation", "[simulation]\ndt = 1e-5\nend_time = 1\nprecision = \"half\" #!\n",
+    {"precision_unknown",
+     "simulation",
+     "[simulation]\ndt = 1e-5\nend_time = 1\nprecision = \"half\" #!\n",
      {"simulation.precision", "\"half\"", "\"double\", \"float\""}},
-    {"precision_typo", "simulation", "[simulation]\ndt = 1e-5\nend_time = 1\nprecision = \"doubel\" #!\n",
+    {"precision_typo",
+     "simulation",
+     "[simulation]\ndt = 1e-5\nend_time = 1\nprecision = \"doubel\" #!\n",
      {"simulation.precision", "did you mean \"double\"?"}},
-    {"seed_negative", "simulation", "[simulation]\ndt = 1e-5\nend_time = 1\nseed = -3 #!\n",
+    {"seed_negative",
+     "simulation",
+     "[simulation]\ndt = 1e-5\nend_time = 1\nseed = -3 #!\n",
      {"simulation.seed", "integer >= 0"}},
-    {"seed_float", "simulation", "[simulation]\ndt = 1e-5\nend_time = 1\nseed = 1.5 #!\n",
+    {"seed_float",
+     "simulation",
+     "[simulation]\ndt = 1e-5\nend_time = 1\nseed = 1.5 #!\n",
      {"simulation.seed", "expected an integer"}},
     // --- [[material]]
     {"no_material", "materials", "", {"material", "at least one [[material]]"}},
-    {"density_zero", "materials",
+    {"density_zero",
+     "materials",
      "[[material]]\nname = \"glass\"\ndensity = 0 #!\nyoungs_modulus = 1e8\n[[material]]\nname = \"steel\"\n"
      "youngs_modulus = 1e9\n",
      {"material[0].density", "> 0", "kg/m^3"}},
-    {"youngs_negative", "materials",
+    {"youngs_negative",
+     "materials",
      "[[material]]\nname = \"glass\"\nyoungs_modulus = 1e8\n[[material]]\nname = \"steel\"\nyoungs_modulus = -2 #!\n",
      {"material[1].youngs_modulus", "> 0", "Pa"}},
-    {"youngs_missing", "materials",
+    {"youngs_missing",
+     "materials",
      "[[material]]\nname = \"glass\"\nyoungs_modulus = 1e8\n[[material]] #!\nname = \"steel\"\n",
      {"material[1].youngs_modulus", "required"}},
-    {"poisson_half", "materials",
+    {"poisson_half",
+     "materials",
      "[[material]]\nname = \"glass\"\nyoungs_modulus = 1e8\npoisson_ratio = 0.5 #!\n[[material]]\nname = \"steel\"\n"
      "youngs_modulus = 1e9\n",
      {"material[0].poisson_ratio", "(-1, 0.5)"}},
-    {"poisson_minus_one", "materials",
+    {"poisson_minus_one",
+     "materials",
      "[[material]]\nname = \"glass\"\nyoungs_modulus = 1e8\npoisson_ratio = -1 #!\n[[material]]\nname = \"steel\"\n"
      "youngs_modulus = 1e9\n",
      {"material[0].poisson_ratio", "(-1, 0.5)"}},
-    {"material_duplicate", "materials",
+    {"material_duplicate",
+     "materials",
      "[[material]]\nname = \"glass\"\nyoungs_modulus = 1e8\n[[material]]\nname = \"glass\" #!\nyoungs_modulus = 1e9\n",
      {"material[1].name", "duplicate", "unique"}},
-    {"material_name_empty", "materials",
-     "[[material]]\nname = \"\" #!\nyoungs_modulus = 1e8\n", {"material[0].name", "empty"}},
+    {"material_name_empty",
+     "materials",
+     "[[material]]\nname = \"\" #!\nyoungs_modulus = 1e8\n",
+     {"material[0].name", "empty"}},
     // --- interactions
-    {"restitution_zero", "interactions", "[interaction_default]\nrestitution = 0 #!\n",
+    {"restitution_zero",
+     "interactions",
+     "[interaction_default]\nrestitution = 0 #!\n",
      {"interaction_default.restitution", "(0, 1]"}},
-    {"restitution_above_one", "interactions",
+    {"restitution_above_one",
+     "interactions",
      "[[interaction]]\nmaterials = [\"glass\", \"steel\"]\nrestitution = 1.2 #!\n",
      {"interaction[0].restitution", "(0, 1]"}},
-    {"friction_negative", "interactions", "[interaction_default]\nfriction = -0.1 #!\n",
+    {"friction_negative",
+     "interactions",
+     "[interaction_default]\nfriction = -0.1 #!\n",
      {"interaction_default.friction", ">= 0"}},
-    {"rolling_friction_negative", "interactions",
+    {"rolling_friction_negative",
+     "interactions",
      "[[interaction]]\nmaterials = [\"glass\", \"glass\"]\nrolling_friction = -1 #!\n",
      {"interaction[0].rolling_friction", ">= 0"}},
-    {"interaction_unknown_material", "interactions", "[[interaction]]\nmaterials = [\"glass\", \"stel\"] #!\n",
+    {"interaction_unknown_material",
+     "interactions",
+     "[[interaction]]\nmaterials = [\"glass\", \"stel\"] #!\n",
      {"interaction[0].materials", "unknown material \"stel\"", "did you mean \"steel\"?", "\"glass\", \"steel\""}},
-    {"interaction_one_material", "interactions", "[[interaction]]\nmaterials = [\"glass\"] #!\n",
+    {"interaction_one_material",
+     "interactions",
+     "[[interaction]]\nmaterials = [\"glass\"] #!\n",
      {"interaction[0].materials", "expected 2", "two material names"}},
-    {"interaction_duplicate_pair", "interactions",
+    {"interaction_duplicate_pair",
+     "interactions",
      "[[interaction]]\nmaterials = [\"glass\", \"steel\"]\n[[interaction]]\nmaterials = [\"steel\", \"glass\"] #!\n",
      {"interaction[1].materials", "already", "at most once"}},
     // --- [[species]]
     {"no_species", "species", "", {"species", "at least one [[species]]"}},
-    {"radius_zero", "species",
+    {"radius_zero",
+     "species",
      "[[species]]\nname = \"s\"\nradius = 0 #!\nmaterial = \"glass\"\nmass_fraction = 1\n",
      {"species[0].radius", "> 0", "(m)"}},
-    {"radius_missing", "species", "[[species]] #!\nname = \"s\"\nmaterial = \"glass\"\nmass_fraction = 1\n",
+    {"radius_missing",
+     "species",
+     "[[species]] #!\nname = \"s\"\nmaterial = \"glass\"\nmass_fraction = 1\n",
      {"species[0].radius", "required"}},
-    {"radius_wrong_type", "species",
+    {"radius_wrong_type",
+     "species",
      "[[species]]\nname = \"s\"\nradius = \"2 mm\" #!\nmaterial = \"glass\"\nmass_fraction = 1\n",
      {"species[0].radius", "expected a number", "> 0"}},
-    {"blockiness_low", "species",
+    {"blockiness_low",
+     "species",
      "[[species]]\nname = \"s\"\nshape = \"superquadric\"\nsemi_axes = [1e-3, 2e-3, 1e-3]\nblockiness = [1.5, 2] #!\n"
      "material = \"glass\"\nmass_fraction = 1\n",
      {"species[0].blockiness", "[2, 10]"}},
-    {"blockiness_high", "species",
+    {"blockiness_high",
+     "species",
      "[[species]]\nname = \"s\"\nshape = \"superquadric\"\nsemi_axes = [1e-3, 2e-3, 1e-3]\nblockiness = [2, 11] #!\n"
      "material = \"glass\"\nmass_fraction = 1\n",
      {"species[0].blockiness", "element 1", "[2, 10]"}},
-    {"semi_axis_zero", "species",
+    {"semi_axis_zero",
+     "species",
      "[[species]]\nname = \"s\"\nshape = \"superquadric\"\nsemi_axes = [1e-3, 0, 1e-3] #!\n"
      "material = \"glass\"\nmass_fraction = 1\n",
      {"species[0].semi_axes", "> 0"}},
-    {"semi_axes_missing", "species",
+    {"semi_axes_missing",
+     "species",
      "[[species]] #!\nname = \"s\"\nshape = \"superquadric\"\nmaterial = \"glass\"\nmass_fraction = 1\n",
      {"species[0].semi_axes", "required", "[a, b, c]"}},
-    {"sphere_with_semi_axes", "species",
+    {"sphere_with_semi_axes",
+     "species",
      "[[species]]\nname = \"s\"\nradius = 1e-3\nsemi_axes = [1e-3, 1e-3, 1e-3] #!\nmaterial = \"glass\"\n"
      "mass_fraction = 1\n",
      {"species[0].semi_axes", "superquadric", "radius only"}},
-    {"superquadric_with_radius", "species",
+    {"superquadric_with_radius",
+     "species",
      "[[species]]\nname = \"s\"\nshape = \"superquadric\"\nradius = 1e-3 #!\nsemi_axes = [1e-3, 1e-3, 1e-3]\n"
      "material = \"glass\"\nmass_fraction = 1\n",
      {"species[0].radius", "semi_axes = [a, b, c]"}},
-    {"shape_unknown", "species",
+    {"shape_unknown",
+     "species",
      "[[species]]\nname = \"s\"\nshape = \"cube\" #!\nradius = 1e-3\nmaterial = \"glass\"\nmass_fraction = 1\n",
      {"species[0].shape", "\"sphere\", \"superquadric\""}},
-    {"species_unknown_material", "species",
+    {"species_unknown_material",
+     "species",
      "[[species]]\nname = \"s\"\nradius = 1e-3\nmaterial = \"glas\" #!\nmass_fraction = 1\n",
      {"species[0].material", "unknown material", "did you mean \"glass\"?", "\"glass\", \"steel\""}},
-    {"species_material_missing_two_materials", "species",
+    {"species_material_missing_two_materials",
+     "species",
      "[[species]] #!\nname = \"s\"\nradius = 1e-3\nmass_fraction = 1\n",
      {"species[0].material", "required", "exactly one material"}},
-    {"count_negative", "species",
+    {"count_negative",
+     "species",
      "[[species]]\nname = \"s\"\nradius = 1e-3\nmaterial = \"glass\"\ncount = -5 #!\n",
      {"species[0].count", "integer >= 0"}},
-    {"count_and_fraction", "species",
+    {"count_and_fraction",
+     "species",
      "[[species]]\nname = \"s\"\nradius = 1e-3\nmaterial = \"glass\"\ncount = 5\nmass_fraction = 1 #!\n",
      {"species[0].mass_fraction", "both", "exactly one of count"}},
-    {"neither_count_nor_fraction", "species", "[[species]] #!\nname = \"s\"\nradius = 1e-3\nmaterial = \"glass\"\n",
+    {"neither_count_nor_fraction",
+     "species",
+     "[[species]] #!\nname = \"s\"\nradius = 1e-3\nmaterial = \"glass\"\n",
      {"species[0].count", "neither", "exactly one of count"}},
-    {"fractions_do_not_sum", "species",
+    {"fractions_do_not_sum",
+     "species",
      "[[species]]\nname = \"a\"\nradius = 1e-3\nmaterial = \"glass\"\nmass_fraction = 0.5 #!\n"
      "[[species]]\nname = \"b\"\nradius = 2e-3\nmaterial = \"glass\"\nmass_fraction = 0.4\n",
      {"mass_fraction", "sum to 0.9", "sum to 1 within 1e-6"}},
-    {"fraction_above_one", "species",
+    {"fraction_above_one",
+     "species",
      "[[species]]\nname = \"a\"\nradius = 1e-3\nmaterial = \"glass\"\nmass_fraction = 1.5 #!\n",
      {"species[0].mass_fraction", "[0, 1]"}},
-    {"count_fraction_mixed", "species",
+    {"count_fraction_mixed",
+     "species",
      "[[species]]\nname = \"a\"\nradius = 1e-3\nmaterial = \"glass\"\nmass_fraction = 1\n"
      "[[species]]\nname = \"b\"\nradius = 2e-3\nmaterial = \"glass\"\ncount = 4 #!\n",
      {"species[1].count", "every species uses count"}},
-    {"species_duplicate_name", "species",
+    {"species_duplicate_name",
+     "species",
      "[[species]]\nname = \"a\"\nradius = 1e-3\nmaterial = \"glass\"\nmass_fraction = 0.5\n"
      "[[species]]\nname = \"a\" #!\nradius = 2e-3\nmaterial = \"glass\"\nmass_fraction = 0.5\n",
      {"species[1].name", "duplicate", "unique"}},
     // --- [insertion] and its consistency with species
-    {"fractions_without_totals", "insertion",
+    {"fractions_without_totals",
+     "insertion",
      "[insertion] #!\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\n",
      {"insertion.total_count", "neither total_count nor total_mass", "total_mass"}},
     {"fractions_without_insertion", "insertion", "", {"insertion", "no [insertion]", "total_count or total_mass"}},
     {"counts_without_insertion", "insertion", "", {"insertion", "15 particles", "[insertion]"}},
-    {"total_count_and_total_mass", "insertion",
+    {"total_count_and_total_mass",
+     "insertion",
      "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\n"
      "total_count = 100\ntotal_mass = 0.5 #!\n",
      {"insertion.total_mass", "both", "at most one"}},
-    {"total_count_zero", "insertion",
+    {"total_count_zero",
+     "insertion",
      "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\n"
      "total_count = 0 #!\n",
      {"insertion.total_count", "integer >= 1"}},
-    {"region_outside_drum", "insertion",
+    {"region_outside_drum",
+     "insertion",
      "[insertion]\nregion = { type = \"box\", lo = [-0.04, -0.08, -0.04], hi = [0.04, 0.06, 0.04] } #!\n"
      "total_count = 100\n",
      {"insertion.region", "outside the drum", "length/2 = 0.07"}},
-    {"cylinder_region_too_wide", "insertion",
+    {"cylinder_region_too_wide",
+     "insertion",
      "[insertion]\nregion = { type = \"cylinder\", center = [0, 0, 0], axis = [0, 1, 0], radius = 0.08, "
      "length = 0.1 } #!\ntotal_count = 100\n",
      {"insertion.region", "outside the drum", "radius = 0.07"}},
-    {"region_type_unknown", "insertion",
+    {"region_type_unknown",
+     "insertion",
      "[insertion]\nregion = { type = \"sphere\", center = [0, 0, 0] } #!\ntotal_count = 100\n",
      {"insertion.region.type", "\"box\", \"cylinder\""}},
     {"region_missing", "insertion", "[insertion] #!\ntotal_count = 100\n", {"insertion.region", "required", "box"}},
-    {"box_hi_below_lo", "insertion",
+    {"box_hi_below_lo",
+     "insertion",
      "[insertion]\nregion = { type = \"box\", lo = [0.01, -0.01, -0.01], hi = [-0.01, 0.01, 0.01] } #!\n"
      "total_count = 100\n",
      {"insertion.region.hi", "component 0", "hi > lo"}},
-    {"box_with_radius", "insertion",
+    {"box_with_radius",
+     "insertion",
      "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01], radius = 1 } #!\n"
      "total_count = 100\n",
      {"insertion.region.radius", "unknown key", "type, lo, hi"}},
-    {"every_steps_zero", "insertion",
+    {"every_steps_zero",
+     "insertion",
      "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\n"
      "total_count = 100\nevery_steps = 0 #!\n",
      {"insertion.every_steps", "integer >= 1"}},
     // --- walls
-    {"drum_radius_zero", "walls", "[wall.drum]\nradius = 0 #!\nlength = 0.14\nmantle_material = \"steel\"\nperiod = 2\n",
+    {"drum_radius_zero",
+     "walls",
+     "[wall.drum]\nradius = 0 #!\nlength = 0.14\nmantle_material = \"steel\"\nperiod = 2\n",
      {"wall.drum.radius", "> 0"}},
-    {"drum_period_and_rpm", "walls",
+    {"drum_period_and_rpm",
+     "walls",
      "[wall.drum]\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nperiod = 2\nrpm = 30 #!\n",
      {"wall.drum.rpm", "twice", "exactly one of period"}},
-    {"drum_no_speed", "walls", "[wall.drum] #!\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\n",
+    {"drum_no_speed",
+     "walls",
+     "[wall.drum] #!\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\n",
      {"wall.drum.period", "speed is missing", "exactly one of period"}},
-    {"drum_period_negative", "walls",
+    {"drum_period_negative",
+     "walls",
      "[wall.drum]\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nperiod = -2 #!\n",
      {"wall.drum.period", "> 0"}},
-    {"drum_axis_zero", "walls",
+    {"drum_axis_zero",
+     "walls",
      "[wall.drum]\naxis = [0, 0, 0] #!\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nperiod = 2\n",
      {"wall.drum.axis", "zero vector", "not all zero"}},
-    {"drum_unknown_material", "walls",
+    {"drum_unknown_material",
+     "walls",
      "[wall.drum]\nradius = 0.07\nlength = 0.14\nmantle_material = \"iron\" #!\nperiod = 2\n",
      {"wall.drum.mantle_material", "unknown material", "\"glass\", \"steel\""}},
-    {"drum_end_plates_not_bool", "walls",
+    {"drum_end_plates_not_bool",
+     "walls",
      "[wall.drum]\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nperiod = 2\nend_plates = 1 #!\n",
      {"wall.drum.end_plates", "true or false"}},
-    {"plane_normal_zero", "walls",
+    {"plane_normal_zero",
+     "walls",
      "[[wall.plane]]\npoint = [0, 0, -1]\nnormal = [0, 0, 0] #!\nmaterial = \"steel\"\n",
      {"wall.plane[0].normal", "zero vector"}},
-    {"plane_point_missing", "walls", "[[wall.plane]] #!\nnormal = [0, 0, 1]\nmaterial = \"steel\"\n",
+    {"plane_point_missing",
+     "walls",
+     "[[wall.plane]] #!\nnormal = [0, 0, 1]\nmaterial = \"steel\"\n",
      {"wall.plane[0].point", "required"}},
-    {"plane_half_length_alone", "walls",
+    {"plane_half_length_alone",
+     "walls",
      "[[wall.plane]]\npoint = [0, 0, -1]\nnormal = [0, 0, 1]\nmaterial = \"steel\"\nhalf_length_u = 0.1\n",
      {"wall.plane[0].half_length_v", "both"}},
-    {"region_behind_plane", "walls",
-     "[[wall.plane]]\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\nmaterial = \"steel\"\n", {"insertion.region", "behind wall.plane[0]"}},
+    {"region_behind_plane",
+     "walls",
+     "[[wall.plane]]\npoint = [0, 0, 0]\nnormal = [0, 0, 1]\nmaterial = \"steel\"\n",
+     {"insertion.region", "behind wall.plane[0]"}},
     // --- output, checkpoint, numerics
     {"output_every_negative", "extra", "[output]\nevery = -0.1 #!\n", {"output.every", ">= 0"}},
-    {"checkpoint_enabled_string", "extra", "[checkpoint]\nenabled = \"yes\" #!\n",
+    {"checkpoint_enabled_string",
+     "extra",
+     "[checkpoint]\nenabled = \"yes\" #!\n",
      {"checkpoint.enabled", "expected a boolean", "true or false"}},
-    {"accumulation_unknown", "extra", "[numerics]\naccumulation = \"atomic\" #!\n",
+    {"accumulation_unknown",
+     "extra",
+     "[numerics]\naccumulation = \"atomic\" #!\n",
      {"numerics.accumulation", "\"auto\", \"half_atomic\", \"half_scatter\", \"full\""}},
-    {"damping_typo", "extra", "[numerics]\ndamping = \"ligghts\" #!\n",
+    {"damping_typo",
+     "extra",
+     "[numerics]\ndamping = \"ligghts\" #!\n",
      {"numerics.damping", "did you mean \"liggghts\"?"}},
-    {"curvature_unknown", "extra", "[numerics]\ncurvature = \"median\" #!\n",
+    {"curvature_unknown",
+     "extra",
+     "[numerics]\ncurvature = \"median\" #!\n",
      {"numerics.curvature", "\"mean\", \"gaussian\", \"bounding\""}},
-    {"newton_iterations_zero", "extra", "[numerics]\nnewton_max_iterations = 0 #!\n",
+    {"newton_iterations_zero",
+     "extra",
+     "[numerics]\nnewton_max_iterations = 0 #!\n",
      {"numerics.newton_max_iterations", "[1, 1000]"}},
-    {"newton_tolerance_zero", "extra", "[numerics]\nnewton_tolerance = 0 #!\n",
+    {"newton_tolerance_zero",
+     "extra",
+     "[numerics]\nnewton_tolerance = 0 #!\n",
      {"numerics.newton_tolerance", "(0, 1)"}},
-    {"guard_overlap_zero", "extra", "[numerics]\nguard_max_overlap = 0 #!\n",
-     {"numerics.guard_max_overlap", "(0, 1]"}},
+    {"guard_overlap_zero", "extra", "[numerics]\nguard_max_overlap = 0 #!\n", {"numerics.guard_max_overlap", "(0, 1]"}},
     {"skin_negative", "extra", "[numerics]\nskin = -1e-3 #!\n", {"numerics.skin", ">= 0"}},
 };
 
 // Cases whose species section is replaced by count-based species (the base uses fractions).
-bool uses_count_species(const std::string& label) {
-  return label == "counts_without_insertion";
-}
+bool uses_count_species(const std::string& label) { return label == "counts_without_insertion"; }
 
 class BadScene : public ::testing::TestWithParam<BadCase> {};
 
@@ -424,7 +513,7 @@ TEST(SceneReader, AngularVelocityTakenAsIsAndAxisNormalised) {
                                             "normal = [0, 0, 2]\nmaterial = \"steel\"\n"
                                             "[[wall.plane]]\npoint = [0, 0, -0.07]\nnormal = [1, 1, 0]\n"
                                             "material = \"steel\"\nhalf_length_u = 0.1\nhalf_length_v = 0.2\n"}}),
-                                kFile);
+                               kFile);
   EXPECT_EQ(sc.drum.angular_velocity, -1.5);
   EXPECT_EQ(sc.drum.start_time, 0.25);
   EXPECT_FALSE(sc.drum.end_plates);
@@ -445,16 +534,16 @@ TEST(SceneReader, AngularVelocityTakenAsIsAndAxisNormalised) {
 }
 
 TEST(SceneReader, MassFractionsWithTotalMassAndCylinderRegion) {
-  const Scene sc = parse_scene(
-      make_scene({{"species",
-                   "[[species]]\nname = \"a\"\nradius = 1e-3\nmaterial = \"glass\"\nmass_fraction = 0.3\n"
-                   "[[species]]\nname = \"b\"\nradius = 2e-3\nmaterial = \"glass\"\nmass_fraction = 0.2\n"
-                   "[[species]]\nname = \"c\"\nradius = 3e-3\nmaterial = \"glass\"\nmass_fraction = 0.5\n"},
-                  {"insertion",
-                   "[insertion]\nregion = { type = \"cylinder\", center = [0, 0, 0], axis = [0, 2, 0], "
-                   "radius = 0.05, length = 0.12 }\ntotal_mass = 1.5\nbatch_size = 100\nevery_steps = 500\n"
-                   "velocity = [0, 0, -1]\nmax_attempts = 50\n"}}),
-      kFile);
+  const Scene sc =
+      parse_scene(make_scene({{"species",
+                               "[[species]]\nname = \"a\"\nradius = 1e-3\nmaterial = \"glass\"\nmass_fraction = 0.3\n"
+                               "[[species]]\nname = \"b\"\nradius = 2e-3\nmaterial = \"glass\"\nmass_fraction = 0.2\n"
+                               "[[species]]\nname = \"c\"\nradius = 3e-3\nmaterial = \"glass\"\nmass_fraction = 0.5\n"},
+                              {"insertion",
+                               "[insertion]\nregion = { type = \"cylinder\", center = [0, 0, 0], axis = [0, 2, 0], "
+                               "radius = 0.05, length = 0.12 }\ntotal_mass = 1.5\nbatch_size = 100\nevery_steps = 500\n"
+                               "velocity = [0, 0, -1]\nmax_attempts = 50\n"}}),
+                  kFile);
   ASSERT_EQ(sc.species.size(), 3u);
   EXPECT_EQ(sc.species[0].mass_fraction, 0.3);
   EXPECT_EQ(sc.species[1].mass_fraction, 0.2);
@@ -472,15 +561,18 @@ TEST(SceneReader, MassFractionsWithTotalMassAndCylinderRegion) {
 TEST(SceneReader, CountsIntegersForFloatsAndInteractionsInheritDefault) {
   const Scene sc = parse_scene(
       make_scene({{"species", kTwoCountSpecies},
-                  {"simulation", "[simulation]\ndt = 1\nend_time = 10\ngravity = [0, 0, -10]\nprecision = \"float\"\n"
-                                 "seed = 7\n"},
-                  {"interactions", "[interaction_default]\nrestitution = 0.9\nfriction = 0.4\n"
-                                   "[[interaction]]\nmaterials = [\"glass\", \"steel\"]\nfriction = 0.2\n"},
+                  {"simulation",
+                   "[simulation]\ndt = 1\nend_time = 10\ngravity = [0, 0, -10]\nprecision = \"float\"\n"
+                   "seed = 7\n"},
+                  {"interactions",
+                   "[interaction_default]\nrestitution = 0.9\nfriction = 0.4\n"
+                   "[[interaction]]\nmaterials = [\"glass\", \"steel\"]\nfriction = 0.2\n"},
                   {"insertion",
                    "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\n"},
-                  {"extra", "[numerics]\nskin = 0\naccumulation = \"half_scatter\"\ndamping = \"exact\"\n"
-                            "curvature = \"gaussian\"\nsort_particles = false\nnewton_max_iterations = 50\n"
-                            "[output]\nevery = 0.01\n[checkpoint]\nevery = 1\nenabled = false\n"}}),
+                  {"extra",
+                   "[numerics]\nskin = 0\naccumulation = \"half_scatter\"\ndamping = \"exact\"\n"
+                   "curvature = \"gaussian\"\nsort_particles = false\nnewton_max_iterations = 50\n"
+                   "[output]\nevery = 0.01\n[checkpoint]\nevery = 1\nenabled = false\n"}}),
       kFile);
   EXPECT_EQ(sc.simulation.dt, 1.0);
   EXPECT_EQ(sc.simulation.gravity, (tumbler::Vec3d{0, 0, -10}));
@@ -526,9 +618,11 @@ TEST(SceneReader, LoadSceneReadsFileAndReportsMissingFile) {
 
 // The complete example in docs/scenes.md must parse (keeps the documentation honest).
 TEST(SceneReader, DocumentationExampleParses) {
+  // TUMBLER_SOURCE_DIR when set, else two folders above this source file.
   const char* src = std::getenv("TUMBLER_SOURCE_DIR");
-  if (!src) GTEST_SKIP() << "TUMBLER_SOURCE_DIR not set (run through ctest)";
-  std::ifstream in(std::string(src) + "/docs/scenes.md");
+  const std::string root =
+      src ? std::string(src) : std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string();
+  std::ifstream in(root + "/docs/scenes.md");
   ASSERT_TRUE(in) << "docs/scenes.md not found";
   std::stringstream ss;
   ss << in.rdbuf();

@@ -2,7 +2,6 @@
 // project's reader): layout, counts, values, the XDMF index, a killed writer (fork + _exit),
 // a copy taken while the writer is open, and append for resume.
 #include <gtest/gtest.h>
-
 #include <hdf5.h>
 #include <sys/wait.h>
 #include <unistd.h>
