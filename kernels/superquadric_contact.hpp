@@ -26,19 +26,25 @@ struct SqContactOptions {
   // Newton stops when |grad G_A + lambda grad G_B| <= tolerance |grad G_A| (the normals of the
   // two scaled surfaces agree to ~tolerance radians) and |G_A - G_B| <= tolerance (the scaled
   // surfaces meet to ~tolerance x size); the surface points are found to the same tolerance.
-  Real tolerance = sizeof(Real) == 8 ? Real(1e-9) : Real(2e-5);
-  // Newton iterations of the first attempt; the fallback restart gets twice as many.
+  Real tolerance = sizeof(Real) == 8 ? Real(1e-8) : Real(2e-5);
+  // Newton iterations of the first attempt (warm or cold start).
   int max_iterations = 16;
+  // Iterations of the fallback (damped restart from the centre line), a separate fixed budget so
+  // that a small max_iterations still ends in a usable answer.
+  int fallback_iterations = 40;
   // Oriented-bounding-box separating-axis test before Newton (15 axes; cheap, rejects most
   // non-touching pairs whose bounding spheres overlap).
   bool use_obb = true;
 };
 
-// Previous step's solution, stored per pair by the caller: the midway point in A's body frame
-// (moves with the pair) and the multiplier. lambda <= 0 means "none" (cold start).
+// Previous step's solution, stored per pair by the caller: the midway point in A's body frame and
+// the same point in B's body frame (each moves with its body; the next start is the average of the
+// two transported points, which follows the relative motion to first order), and the multiplier.
+// lambda <= 0 means "none" (cold start). 7 reals per pair.
 template <class Real>
 struct SqWarmStart {
-  Vec3<Real> point{};
+  Vec3<Real> point_a{};
+  Vec3<Real> point_b{};
   Real lambda = Real(0);
 };
 
@@ -144,20 +150,37 @@ template <class R>
 KOKKOS_INLINE_FUNCTION bool midway_newton(const SuperquadricShape<R>& sa, const SuperquadricShape<R>& sb,
                                           const Mat3<R>& mb, const Vec3<R>& cb, R tol, int max_it, R step_cap,
                                           int line_steps, R len, Vec3<R>& x, R& lam, PairGauges<R>& e,
-                                          int& iterations) {
+                                          int& iterations, bool keep_best = false) {
   e = eval_pair(sa, sb, mb, cb, x, true);
+  // keep_best: on failure, return the iterate of least merit instead of the last one.
+  Vec3<R> x_best = x;
+  R lam_best = lam, m_best = R(-1);
   for (int it = 0;; ++it) {
     const Vec3<R> r = e.a.grad + lam * e.b.grad;
     const R r4 = e.a.G - e.b.G;
     const R rn = norm(r), gan = norm(e.a.grad);
-    if (!finite(rn) || !finite(r4) || !finite(lam)) return false;
-    if (rn <= tol * gan && tabs(r4) <= tol) return true;
-    if (it >= max_it) return false;
+    const bool bad = !finite(rn) || !finite(r4) || !finite(lam);
+    if (!bad && rn <= tol * gan && tabs(r4) <= tol) return true;
+    if (keep_best && !bad) {
+      const R m = len * len * rn * rn + r4 * r4;
+      if (m_best < R(0) || m < m_best) m_best = m, x_best = x, lam_best = lam;
+    }
+    if (bad || it >= max_it) {
+      if (keep_best && m_best >= R(0)) {
+        x = x_best;
+        lam = lam_best;
+        e = eval_pair(sa, sb, mb, cb, x, false);
+      }
+      return false;
+    }
     const Sym3<R> h = e.a.hess + lam * e.b.hess;
     const Vec3<R> gb = e.b.grad, dg = e.a.grad - e.b.grad;
     R jac[4][4] = {{h.xx, h.xy, h.xz, gb.x}, {h.xy, h.yy, h.yz, gb.y}, {h.xz, h.yz, h.zz, gb.z}, {dg.x, dg.y, dg.z, R(0)}};
     R rhs[4] = {-r.x, -r.y, -r.z, -r4};
-    if (!solve4(jac, rhs)) return false;
+    if (!solve4(jac, rhs)) {
+      it = max_it;  // singular: leave through the failure path above on the next pass
+      continue;
+    }
     const Vec3<R> dx{rhs[0], rhs[1], rhs[2]};
     const R dl = rhs[3];
     R alpha = R(1);
@@ -240,9 +263,9 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact(
   Real lam;
   PairGauges<Real> e;
   bool ok = false;
-  const bool warm_ok = warm.lambda > Real(0) && norm2(warm.point) > Real(0);
+  const bool warm_ok = warm.lambda > Real(0);
   if (warm_ok) {
-    x = warm.point;
+    x = Real(0.5) * (warm.point_a + cb + mb * warm.point_b);
     lam = warm.lambda;
   } else {
     midway_cold_start(sa, sb, mb, cb, x, lam);
@@ -250,18 +273,19 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact(
   ok = midway_newton(sa, sb, mb, cb, opt.tolerance, opt.max_iterations, Real(0.5) * small, 4, ra, x, lam, e,
                      out.iterations);
   if (!ok) {
-    // Fallback: restart from the centre line, shorter steps, longer line search, twice the cap.
+    // Fallback: restart from the centre line, shorter steps, longer line search, own budget.
     out.fallback = true;
     midway_cold_start(sa, sb, mb, cb, x, lam);
-    ok = midway_newton(sa, sb, mb, cb, opt.tolerance, 2 * opt.max_iterations, Real(0.25) * small, 10, ra, x, lam, e,
-                       out.iterations);
+    ok = midway_newton(sa, sb, mb, cb, opt.tolerance, opt.fallback_iterations, Real(0.25) * small, 10, ra, x, lam, e,
+                       out.iterations, true);
     if (!finite(e.a.G) || !finite(e.b.G) || !finite(lam)) {  // last resort: the centre-line point
       midway_cold_start(sa, sb, mb, cb, x, lam);
       e = eval_pair(sa, sb, mb, cb, x, false);
     }
   }
   out.converged = ok;
-  out.warm.point = x;
+  out.warm.point_a = x;
+  out.warm.point_b = mul_transpose(mb, x - cb);
   out.warm.lambda = lam;
   out.scale = Real(0.5) * (e.a.G + e.b.G);
   // Common normal (B to A), symmetric in the two gradients.
@@ -490,7 +514,8 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> ellipsoid_contact_perram_wertheim(
   const Vec3<Real> pa = x - s_a * n, pb = x + s_b * n;
   out.point = xa + rotate(qa, Real(0.5) * (pa + pb));
   // As a warm start for superquadric_contact: grad G_A + mu grad G_B = 0 with mu = (1-lambda)/lambda.
-  out.warm.point = x;
+  out.warm.point_a = x;
+  out.warm.point_b = mul_transpose(mb, x - d);
   out.warm.lambda = (Real(1) - lam) / lam;
   if (out.contact) {
     out.radius_a = mean_curvature_radius(sa, pa);

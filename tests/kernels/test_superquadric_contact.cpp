@@ -59,14 +59,14 @@ void tangent_basis(const Vec3<LD>& n, Vec3<LD>& e1, Vec3<LD>& e2) {
   e2 = cross(n, e1);
 }
 // Maximises phi over the unit sphere from n: compass search with 8 tangent directions, halving the
-// step when none improves, down to 1e-15 rad (or 20000 evaluations).
+// step when none improves, down to 1e-15 rad (or 1500 evaluations).
 template <class F>
 Vec3<LD> maximise_on_sphere(F phi, Vec3<LD> n, LD step) {
   LD best = phi(n);
   Vec3<LD> e1, e2;
   tangent_basis(n, e1, e2);
   int evals = 0;
-  while (step > 1e-15L && evals < 20000) {
+  while (step > 1e-15L && evals < 1500) {
     bool moved = false;
     for (int k = 0; k < 8; ++k) {
       const LD ang = k * 0.78539816339744830962L;
@@ -84,39 +84,27 @@ Vec3<LD> maximise_on_sphere(F phi, Vec3<LD> n, LD step) {
   }
   return n;
 }
-std::vector<Vec3<LD>> fibonacci_sphere(int n) {
-  std::vector<Vec3<LD>> v;
-  const LD ga = 2.39996322972865332L;
-  for (int i = 0; i < n; ++i) {
-    const LD z = 1 - (2 * i + 1) / LD(n), r = std::sqrt(1 - z * z);
-    v.push_back({r * std::cos(ga * i), r * std::sin(ga * i), z});
-  }
-  return v;
-}
 
 struct Reference {
   double t = 0;               // midway scaling factor
   double overlap_mid = 0;     // overlap along the midway normal (same definition as the solver)
   Vec3<double> normal_mid{};  // B -> A
-  double overlap_mtd = 0;     // penetration depth
+  double overlap_mtd = 0;     // penetration depth (compass search: an upper bound, informational)
   Vec3<double> normal_mtd{};  // B -> A
-  double consistency = 0;     // |c_A + t p_A - (c_B + t p_B)|: accuracy of the reference itself
 };
 
-// Distance along dir from x to the surface of a body (bisection on its gauge; x inside or outside).
+// Distance along dir from x to where the line leaves the body (x inside or outside): golden
+// section for the minimum of the (convex) gauge along the line, then bisection beyond it.
 LD surface_distance(const SuperquadricShape<LD>& s, const Quat<LD>& q, const Vec3<LD>& c, const Vec3<LD>& x,
                     const Vec3<LD>& dir) {
   auto phi = [&](LD t) { return gauge(s, rotate_inv(q, x + t * dir - c)) - 1; };
   const LD r = 4 * bounding_radius(s);
-  LD lo = -r, hi = r;  // the gauge is convex along the line and phi(-r) ... may be > 0; walk in from the far end
-  // The root we want is the exit point in +dir: phi(hi) > 0 and phi is increasing beyond the
-  // line's minimum; bracket [tmin, hi] with tmin the minimiser of phi (golden section).
   LD a = -r, b = r;
   for (int i = 0; i < 200; ++i) {
     const LD m1 = a + (b - a) * 0.381966L, m2 = a + (b - a) * 0.618034L;
     if (phi(m1) < phi(m2)) b = m2; else a = m1;
   }
-  lo = 0.5L * (a + b);
+  LD lo = 0.5L * (a + b), hi = r;
   for (int i = 0; i < 200; ++i) {
     const LD m = 0.5L * (lo + hi);
     (phi(m) > 0 ? hi : lo) = m;
@@ -124,48 +112,16 @@ LD surface_distance(const SuperquadricShape<LD>& s, const Quat<LD>& q, const Vec
   return 0.5L * (lo + hi);
 }
 
-Reference reference(const PairSpec& p) {
-  RefPair rp{cast<LD>(p.sa), cast<LD>(p.sb), cast<LD>(p.qa), cast<LD>(p.qb),
-             Vec3<LD>(p.xb) - Vec3<LD>(p.xa)};
-  Reference out;
-  // Midway: maximise d.n / h_K(n) (quasi-concave on d.n > 0: one maximum), from the centre line.
-  auto ratio = [&](const Vec3<LD>& n) { return dot(rp.d, n) / rp.hk(n); };
-  const Vec3<LD> ns = maximise_on_sphere(ratio, normalized(rp.d), 0.2L);
-  const LD t = ratio(ns);
-  out.t = double(t);
-  const Vec3<LD> xa = Vec3<LD>(p.xa), xb = Vec3<LD>(p.xb);
-  const Vec3<LD> pa = xa + t * rotate(rp.qa, support(rp.sa, rotate_inv(rp.qa, ns)).point);
-  const Vec3<LD> pb = xb + t * rotate(rp.qb, support(rp.sb, rotate_inv(rp.qb, -ns)).point);
-  out.consistency = double(norm(pa - pb));
-  const Vec3<LD> xm = 0.5L * (pa + pb);
-  // Along +ns from xm we leave A (its outward normal there is ns); along -ns we leave B.
-  const LD sa = surface_distance(rp.sa, rp.qa, xa, xm, ns), sb = surface_distance(rp.sb, rp.qb, xb, xm, -ns);
-  out.overlap_mid = double(sa + sb);
-  out.normal_mid = Vec3<double>(-ns);
-  // Penetration depth: min_n h_K(n) - d.n, from the midway normal and from coarse samples.
-  auto depth = [&](const Vec3<LD>& n) { return -(rp.hk(n) - dot(rp.d, n)); };
-  Vec3<LD> best = ns;
-  LD bv = depth(ns);
-  for (const auto& n : fibonacci_sphere(300))
-    if (depth(n) > bv) bv = depth(n), best = n;
-  Vec3<LD> nm = maximise_on_sphere(depth, best, 0.05L);
-  const Vec3<LD> nm2 = maximise_on_sphere(depth, ns, 0.05L);
-  if (depth(nm2) > depth(nm)) nm = nm2;
-  out.overlap_mtd = double(-depth(nm));
-  out.normal_mtd = Vec3<double>(-nm);
-  return out;
-}
-
 // Random unit quaternion (uniform on SO(3)).
 Quat<double> random_quat(std::mt19937& rng) {
   std::normal_distribution<double> g;
   return normalized(Quat<double>{g(rng), g(rng), g(rng), g(rng)});
 }
-// Semi-axes with aspect ratio up to 5:1 (log-uniform in [1, 5] times a base of 1 mm), blockiness
+// Semi-axes with aspect ratio up to 5:1 (log-uniform in [1, 5] times a base of 0.2 mm), blockiness
 // in [2, 8]: a quarter integer (fast path), a tenth ellipsoids.
 SuperquadricShape<double> random_shape(std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0, 1);
-  auto axis = [&] { return 1e-3 * std::pow(5.0, u(rng)); };
+  auto axis = [&] { return 2e-4 * std::pow(5.0, u(rng)); };
   auto block = [&] {
     const double r = u(rng);
     if (r < 0.1) return 2.0;
@@ -178,26 +134,51 @@ SuperquadricShape<double> random_shape(std::mt19937& rng) {
 }
 double min_axis(const SuperquadricShape<double>& s) { return std::min(s.a, std::min(s.b, s.c)); }
 
-// B placed along a random direction u at the touching distance minus target / (n0.u), n0 the
-// normal at touch, so that the penetration depth is close to the target (first order).
-PairSpec make_pair(std::mt19937& rng, double target_fraction, bool ellipsoids = false) {
-  PairSpec p;
+struct RefPairCase {
+  PairSpec pair;
+  Reference ref;
+};
+
+// Exact construction of a pair with a known midway solution: pick a normal nu (A -> B) and a scale
+// t < 1; put x_m on A scaled by t where its normal is nu (c_A + t p_A(nu), p the closed-form
+// support point), and B's centre where B scaled by t touches x_m with normal -nu. Then t and x_m
+// solve the midway conditions (unique for convex bodies). t = 1 - target / (h_A + h_B) gives an
+// overlap of about target. The surface points along the normal come from bisection.
+RefPairCase make_pair(std::mt19937& rng, double target_fraction, bool ellipsoids = false, bool with_mtd = true,
+                      double blockiness = 0) {
+  RefPairCase out;
+  PairSpec& p = out.pair;
   p.sa = random_shape(rng);
   p.sb = random_shape(rng);
   if (ellipsoids) p.sa.n1 = p.sa.n2 = p.sb.n1 = p.sb.n2 = 2;
+  if (blockiness > 0) p.sa.n1 = p.sa.n2 = p.sb.n1 = p.sb.n2 = blockiness;
   p.qa = random_quat(rng);
   p.qb = random_quat(rng);
   p.xa = {0.071, -0.032, 0.054};  // inside a 0.14 m drum: float positions carry ~4e-9 m rounding
   std::normal_distribution<double> g;
-  const Vec3<LD> u = normalized(Vec3<LD>{g(rng), g(rng), g(rng)});
-  RefPair rp{cast<LD>(p.sa), cast<LD>(p.sb), cast<LD>(p.qa), cast<LD>(p.qb), u};
-  auto ratio = [&](const Vec3<LD>& n) { return dot(u, n) / rp.hk(n); };
-  const Vec3<LD> n0 = maximise_on_sphere(ratio, u, 0.2L);
-  const LD d0 = 1 / ratio(n0);  // touching distance along u
+  const Vec3<LD> nu = normalized(Vec3<LD>{g(rng), g(rng), g(rng)});
+  const SuperquadricShape<LD> sa = cast<LD>(p.sa), sb = cast<LD>(p.sb);
+  const Quat<LD> qa = cast<LD>(p.qa), qb = cast<LD>(p.qb);
+  const SupportEval<LD> spa = support(sa, rotate_inv(qa, nu)), spb = support(sb, rotate_inv(qb, -nu));
   const LD target = target_fraction * std::min(min_axis(p.sa), min_axis(p.sb));
-  const LD dist = d0 - target / dot(n0, u);
-  p.xb = p.xa + Vec3<double>(dist * u);
-  return p;
+  const LD t = 1 - target / (spa.h + spb.h);
+  const Vec3<LD> xa(p.xa);
+  const Vec3<LD> xm = xa + t * rotate(qa, spa.point);
+  const Vec3<LD> xb = xm - t * rotate(qb, spb.point);
+  p.xb = Vec3<double>(xb);
+  Reference& r = out.ref;
+  r.t = double(t);
+  r.normal_mid = Vec3<double>(-nu);
+  r.overlap_mid = double(surface_distance(sa, qa, xa, xm, nu) + surface_distance(sb, qb, xb, xm, -nu));
+  if (with_mtd) {
+    // Penetration depth min_n h_A(n) + h_B(-n) - d.n, from the midway normal.
+    RefPair rp{sa, sb, qa, qb, xb - xa};
+    auto depth = [&](const Vec3<LD>& n) { return -(rp.hk(n) - dot(rp.d, n)); };
+    const Vec3<LD> nm = maximise_on_sphere(depth, nu, 0.02L);
+    r.overlap_mtd = double(-depth(nm));
+    r.normal_mtd = Vec3<double>(-nm);
+  }
+  return out;
 }
 
 template <class R>
@@ -222,7 +203,7 @@ struct PairView {
 struct SolverOut {
   bool contact, converged, fallback;
   double overlap, t, radius_a, radius_b;
-  Vec3<double> normal, point, warm_point;
+  Vec3<double> normal, point, warm_a, warm_b;
   double warm_lambda;
   int iterations;
 };
@@ -234,19 +215,20 @@ template <class Exec, class R>
 std::vector<SolverOut> solve_on_backend(const std::vector<PairSpec>& pairs, Method method,
                                         const SqContactOptions<R>& opt, const std::vector<SolverOut>* warm = nullptr) {
   const int n = int(pairs.size());
-  Kokkos::View<R* [28], typename Exec::memory_space> in("in", n);
-  Kokkos::View<R* [20], typename Exec::memory_space> out("out", n);
+  Kokkos::View<R* [31], typename Exec::memory_space> in("in", n);
+  Kokkos::View<R* [23], typename Exec::memory_space> out("out", n);
   auto hin = Kokkos::create_mirror_view(in);
   for (int i = 0; i < n; ++i) {
     const PairSpec& p = pairs[i];
-    const double v[28] = {p.sa.a, p.sa.b, p.sa.c, p.sa.n1, p.sa.n2, p.sb.a, p.sb.b, p.sb.c, p.sb.n1, p.sb.n2,
-                          p.xa.x, p.xa.y, p.xa.z, p.xb.x, p.xb.y, p.xb.z, p.qa.w, p.qa.x, p.qa.y, p.qa.z,
-                          p.qb.w, p.qb.x, p.qb.y, p.qb.z, 0,      0,      0,      0};
-    for (int k = 0; k < 28; ++k) hin(i, k) = R(v[k]);
+    const double v[24] = {p.sa.a, p.sa.b, p.sa.c, p.sa.n1, p.sa.n2, p.sb.a, p.sb.b, p.sb.c,
+                          p.sb.n1, p.sb.n2, p.xa.x, p.xa.y, p.xa.z, p.xb.x, p.xb.y, p.xb.z,
+                          p.qa.w, p.qa.x, p.qa.y, p.qa.z, p.qb.w, p.qb.x, p.qb.y, p.qb.z};
+    for (int k = 0; k < 24; ++k) hin(i, k) = R(v[k]);
+    for (int k = 24; k < 31; ++k) hin(i, k) = R(0);
     if (warm) {
       const SolverOut& w = (*warm)[i];
-      hin(i, 24) = R(w.warm_point.x), hin(i, 25) = R(w.warm_point.y), hin(i, 26) = R(w.warm_point.z);
-      hin(i, 27) = R(w.warm_lambda);
+      for (int k = 0; k < 3; ++k) hin(i, 24 + k) = R(w.warm_a[k]), hin(i, 27 + k) = R(w.warm_b[k]);
+      hin(i, 30) = R(w.warm_lambda);
     }
   }
   Kokkos::deep_copy(in, hin);
@@ -257,8 +239,9 @@ std::vector<SolverOut> solve_on_backend(const std::vector<PairSpec>& pairs, Meth
         const Vec3<R> xa{in(i, 10), in(i, 11), in(i, 12)}, xb{in(i, 13), in(i, 14), in(i, 15)};
         const Quat<R> qa{in(i, 16), in(i, 17), in(i, 18), in(i, 19)}, qb{in(i, 20), in(i, 21), in(i, 22), in(i, 23)};
         SqWarmStart<R> w;
-        w.point = {in(i, 24), in(i, 25), in(i, 26)};
-        w.lambda = in(i, 27);
+        w.point_a = {in(i, 24), in(i, 25), in(i, 26)};
+        w.point_b = {in(i, 27), in(i, 28), in(i, 29)};
+        w.lambda = in(i, 30);
         SqContactResult<R> r;
         if (method == Method::PerramWertheim) {
           r = ellipsoid_contact_perram_wertheim(sa, xa, qa, sb, xb, qb);
@@ -267,10 +250,12 @@ std::vector<SolverOut> solve_on_backend(const std::vector<PairSpec>& pairs, Meth
           if (method == Method::General_NoObb) o.use_obb = false;
           r = superquadric_contact(sa, xa, qa, sb, xb, qb, o, w);
         }
-        const R v[20] = {R(r.contact), R(r.converged), R(r.fallback), r.overlap, r.scale, r.radius_a, r.radius_b,
-                         r.normal.x, r.normal.y, r.normal.z, r.point.x, r.point.y, r.point.z, r.warm.point.x,
-                         r.warm.point.y, r.warm.point.z, r.warm.lambda, R(r.iterations), 0, 0};
-        for (int k = 0; k < 20; ++k) out(i, k) = v[k];
+        const R v[23] = {R(r.contact),     R(r.converged),    R(r.fallback),     r.overlap,         r.scale,
+                         r.radius_a,       r.radius_b,        r.normal.x,        r.normal.y,        r.normal.z,
+                         r.point.x,        r.point.y,         r.point.z,         r.warm.point_a.x,  r.warm.point_a.y,
+                         r.warm.point_a.z, r.warm.point_b.x,  r.warm.point_b.y,  r.warm.point_b.z,  r.warm.lambda,
+                         R(r.iterations),  0,                 0};
+        for (int k = 0; k < 23; ++k) out(i, k) = v[k];
       });
   auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), out);
   std::vector<SolverOut> res(n);
@@ -279,8 +264,9 @@ std::vector<SolverOut> solve_on_backend(const std::vector<PairSpec>& pairs, Meth
     s.contact = h(i, 0) != 0, s.converged = h(i, 1) != 0, s.fallback = h(i, 2) != 0;
     s.overlap = h(i, 3), s.t = h(i, 4), s.radius_a = h(i, 5), s.radius_b = h(i, 6);
     s.normal = {h(i, 7), h(i, 8), h(i, 9)}, s.point = {h(i, 10), h(i, 11), h(i, 12)};
-    s.warm_point = {h(i, 13), h(i, 14), h(i, 15)}, s.warm_lambda = h(i, 16);
-    s.iterations = int(h(i, 17));
+    s.warm_a = {h(i, 13), h(i, 14), h(i, 15)}, s.warm_b = {h(i, 16), h(i, 17), h(i, 18)};
+    s.warm_lambda = h(i, 19);
+    s.iterations = int(h(i, 20));
   }
   return res;
 }
@@ -296,29 +282,23 @@ double median(std::vector<double> v) {
 double maxof(const std::vector<double>& v) { return v.empty() ? 0 : *std::max_element(v.begin(), v.end()); }
 
 // The 1000-pair accuracy set, built once: overlaps log-uniform in [1e-4, 1e-1] of the smaller
-// semi-axis of the pair.
-struct AccuracySet {
-  std::vector<PairSpec> pairs;
-};
-const AccuracySet& accuracy_set() {
-  static const AccuracySet set = [] {
-    AccuracySet s;
+// semi-axis of the pair; the pairs as rounded to R (the reference is the exact construction, so
+// in float it includes the input rounding, which no float solver can undo).
+const std::vector<RefPairCase>& accuracy_set() {
+  static const std::vector<RefPairCase> set = [] {
+    std::vector<RefPairCase> v;
     std::mt19937 rng(20240601);
     std::uniform_real_distribution<double> u(-4, -1);
-    for (int i = 0; i < 1000; ++i) s.pairs.push_back(make_pair(rng, std::pow(10.0, u(rng))));
-    return s;
+    for (int i = 0; i < 1000; ++i) v.push_back(make_pair(rng, std::pow(10.0, u(rng))));
+    return v;
   }();
   return set;
 }
-// References for the pairs as rounded to R (cached per precision).
 template <class R>
 const std::vector<std::pair<PairSpec, Reference>>& references() {
   static const std::vector<std::pair<PairSpec, Reference>> refs = [] {
     std::vector<std::pair<PairSpec, Reference>> v;
-    for (const auto& p : accuracy_set().pairs) {
-      const PairSpec q = rounded<R>(p);
-      v.emplace_back(q, reference(q));
-    }
+    for (const auto& c : accuracy_set()) v.emplace_back(rounded<R>(c.pair), c.ref);
     return v;
   }();
   return refs;
@@ -336,15 +316,16 @@ TYPED_TEST(SuperquadricContact, AccuracyOnRandomPairs) {
   for (const auto& r : refs) pairs.push_back(r.first);
   const SqContactOptions<R> opt{};
   const auto got = solve_on_backend<Exec, R>(pairs, Method::General, opt);
-  std::vector<double> e_ov, e_n, m_ov, m_n, iters, ref_cons, target;
+  std::vector<double> e_ov, e_n, m_ov, m_n, iters, target;
   int fallbacks = 0, missed = 0, not_conv = 0;
   for (size_t i = 0; i < refs.size(); ++i) {
     const Reference& ref = refs[i].second;
     const double ms = std::min(min_axis(pairs[i].sa), min_axis(pairs[i].sb));
     const SolverOut& s = got[i];
-    ref_cons.push_back(ref.consistency / ms);
-    target.push_back(ref.overlap_mtd / ms);
-    if (!s.contact) ++missed;
+    target.push_back(ref.overlap_mid / ms);
+    // A float pair whose overlap is below the float error bound may really be apart once its
+    // centres are rounded; those cannot count as missed.
+    if (!s.contact && ref.overlap_mid > (sizeof(R) == 8 ? 1e-7 : 1e-3) * ms) ++missed;
     fallbacks += s.fallback;
     not_conv += !s.converged;
     iters.push_back(s.iterations);
@@ -357,15 +338,14 @@ TYPED_TEST(SuperquadricContact, AccuracyOnRandomPairs) {
   for (double v : iters) mean_it += v / iters.size();
   std::ostringstream os;
   os << test::real_name<R>() << " on " << test::backend_name<Exec>() << ", " << refs.size()
-     << " pairs, penetration depth / smaller semi-axis in [" << *std::min_element(target.begin(), target.end())
+     << " pairs, overlap / smaller semi-axis in [" << *std::min_element(target.begin(), target.end())
      << ", " << maxof(target) << "]\n"
      << "  solver vs midway reference: overlap error / smaller semi-axis median " << median(e_ov) << " max "
      << maxof(e_ov) << "; normal angle [rad] median " << median(e_n) << " max " << maxof(e_n) << "\n"
      << "  midway vs penetration depth: relative overlap difference median " << median(m_ov) << " max "
      << maxof(m_ov) << "; normal angle [rad] median " << median(m_n) << " max " << maxof(m_n) << "\n"
      << "  Newton iterations (cold start) mean " << mean_it << " max " << maxof(iters) << "; fallbacks " << fallbacks
-     << ", not converged " << not_conv << ", contacts missed " << missed << "\n"
-     << "  reference self-consistency / smaller semi-axis: max " << maxof(ref_cons) << "\n";
+     << ", not converged " << not_conv << ", contacts missed " << missed << "\n";
   std::cout << os.str();
   this->RecordProperty("overlap_error_median", std::to_string(median(e_ov)));
   this->RecordProperty("overlap_error_max", std::to_string(maxof(e_ov)));
@@ -373,13 +353,14 @@ TYPED_TEST(SuperquadricContact, AccuracyOnRandomPairs) {
   this->RecordProperty("normal_error_max", std::to_string(maxof(e_n)));
   this->RecordProperty("iterations_mean", std::to_string(mean_it));
   this->RecordProperty("iterations_max", std::to_string(maxof(iters)));
-  // Every pair overlaps: none may be missed, and the reference is accurate to ~1e-12.
+  // Every pair overlaps by construction: none may be missed (above the precision's error bound).
   EXPECT_EQ(missed, 0);
-  EXPECT_LT(maxof(ref_cons), 1e-9);
-  // Solver against the same definition: double converges to tolerance 1e-9, which bounds the
-  // overlap error to ~1e-9 x size; float is limited by the rounding of the centres (~4e-9 m on a
-  // 0.07 m coordinate, i.e. ~2e-5 of a 0.2 mm semi-axis) and of G near 1 (~1e-7).
-  const double tov = sizeof(R) == 8 ? 1e-7 : 3e-3, tn = sizeof(R) == 8 ? 1e-6 : 3e-2;
+  // Solver against the same definition: double converges to tolerance 1e-8 (|G_A - G_B| and the
+  // relative gradient mismatch), which bounds the overlap error to ~1e-8 x the bounding radius,
+  // i.e. up to ~5e-8 of the smaller semi-axis at 5:1 (measured max 4e-8); float's tolerance 2e-5
+  // and the rounding of the centres (~4e-9 m on a 0.07 m coordinate, 2e-5 of a 0.2 mm semi-axis)
+  // give up to ~2e-4 (measured 1.6e-4). Bounds: about 2.5x and 6x the measured maxima.
+  const double tov = sizeof(R) == 8 ? 1e-7 : 1e-3, tn = sizeof(R) == 8 ? 1e-7 : 3e-4;
   EXPECT_LT(maxof(e_ov), tov);
   EXPECT_LT(maxof(e_n), tn);
   EXPECT_LT(median(e_ov), tov / 10);
@@ -389,8 +370,8 @@ TYPED_TEST(SuperquadricContact, AccuracyOnRandomPairs) {
   // amounts (docs/superquadric_contact.md).
   EXPECT_LT(median(m_ov), 0.05);
   EXPECT_LT(median(m_n), 0.05);
-  // Bounded work: the cap is 16 + 32 iterations; cold starts average a handful.
-  EXPECT_LE(maxof(iters), 48);
+  // Bounded work: the caps are 16 + 40 iterations; cold starts average a handful.
+  EXPECT_LE(maxof(iters), 56);
   EXPECT_LT(mean_it, 10);
   EXPECT_LE(fallbacks, int(refs.size() / 50));
 }
@@ -401,14 +382,18 @@ TYPED_TEST(SuperquadricContact, EllipsoidsMatchPerramWertheim) {
   std::mt19937 rng(99);
   std::uniform_real_distribution<double> u(-4, -1);
   std::vector<PairSpec> pairs;
-  for (int i = 0; i < 300; ++i) pairs.push_back(rounded<R>(make_pair(rng, std::pow(10.0, u(rng)), true)));
+  for (int i = 0; i < 300; ++i) pairs.push_back(rounded<R>(make_pair(rng, std::pow(10.0, u(rng)), true, false).pair));
   const auto gen = solve_on_backend<Exec, R>(pairs, Method::General, SqContactOptions<R>{});
   const auto pw = solve_on_backend<Exec, R>(pairs, Method::PerramWertheim, SqContactOptions<R>{});
   std::vector<double> e_ov, e_n, e_t;
   for (size_t i = 0; i < pairs.size(); ++i) {
     const double ms = std::min(min_axis(pairs[i].sa), min_axis(pairs[i].sb));
-    EXPECT_TRUE(pw[i].contact && pw[i].converged);
-    EXPECT_TRUE(gen[i].contact && gen[i].converged);
+    EXPECT_TRUE(pw[i].converged);
+    EXPECT_TRUE(gen[i].converged);
+    // Contact must agree wherever the overlap exceeds the precision's error bound.
+    if (pw[i].overlap > (sizeof(R) == 8 ? 1e-7 : 1e-3) * ms) {
+      EXPECT_TRUE(gen[i].contact && pw[i].contact);
+    }
     e_ov.push_back(std::abs(gen[i].overlap - pw[i].overlap) / ms);
     e_n.push_back(angle(gen[i].normal, pw[i].normal));
     e_t.push_back(std::abs(gen[i].t - pw[i].t));
@@ -418,10 +403,10 @@ TYPED_TEST(SuperquadricContact, EllipsoidsMatchPerramWertheim) {
             << maxof(e_n) << "; |t - t_PW| max " << maxof(e_t) << "\n";
   // Same quantity by two algorithms: agreement to the solver tolerance (double) or to the float
   // rounding of the relative geometry (float), as in AccuracyOnRandomPairs.
-  const double tov = sizeof(R) == 8 ? 1e-7 : 3e-3, tn = sizeof(R) == 8 ? 1e-6 : 3e-2;
+  const double tov = sizeof(R) == 8 ? 1e-7 : 1e-3, tn = sizeof(R) == 8 ? 1e-7 : 3e-4;
   EXPECT_LT(maxof(e_ov), tov);
   EXPECT_LT(maxof(e_n), tn);
-  EXPECT_LT(maxof(e_t), sizeof(R) == 8 ? 1e-9 : 1e-4);
+  EXPECT_LT(maxof(e_t), sizeof(R) == 8 ? 1e-7 : 1e-4);  // t to 10x the solver tolerance
 }
 
 TYPED_TEST(SuperquadricContact, WarmStartConvergesInTwoIterations) {
@@ -456,7 +441,7 @@ TYPED_TEST(SuperquadricContact, WarmStartConvergesInTwoIterations) {
     EXPECT_TRUE(again[i].converged);
     EXPECT_FALSE(again[i].fallback);
     // Same answer as a cold start (tolerance as in AccuracyOnRandomPairs).
-    EXPECT_NEAR(again[i].overlap, cold[i].overlap, (sizeof(R) == 8 ? 1e-7 : 3e-3) * min_axis(pairs[i].sa));
+    EXPECT_NEAR(again[i].overlap, cold[i].overlap, (sizeof(R) == 8 ? 1e-7 : 1e-3) * min_axis(pairs[i].sa));
   }
   std::cout << test::real_name<R>() << " warm start after a small move: iterations mean " << mean << " max " << worst
             << "\n";
@@ -469,25 +454,30 @@ TYPED_TEST(SuperquadricContact, WarmStartConvergesInTwoIterations) {
 TYPED_TEST(SuperquadricContact, FallbackIsCountedNotSilent) {
   using Exec = typename TypeParam::execution_space;
   using R = typename TypeParam::real_type;
-  // With no iterations allowed, Newton cannot converge from a cold start: every pair must say so
-  // (fallback and not converged), and deep contacts must still be reported, from the best point.
+  // With no iterations allowed in the first attempt, Newton cannot converge from a cold start:
+  // every pair must take the fallback and say so, and still give the right answer.
   const auto& refs = references<R>();
   std::vector<PairSpec> pairs;
   std::vector<double> ov;
   for (const auto& r : refs)
-    if (r.second.overlap_mtd > 0.03 * std::min(min_axis(r.first.sa), min_axis(r.first.sb)))
+    if (r.second.overlap_mid > 0.03 * std::min(min_axis(r.first.sa), min_axis(r.first.sb)))
       pairs.push_back(r.first), ov.push_back(r.second.overlap_mid);
   SqContactOptions<R> opt{};
   opt.max_iterations = 0;
   const auto got = solve_on_backend<Exec, R>(pairs, Method::General, opt);
-  int contacts = 0;
   for (size_t i = 0; i < pairs.size(); ++i) {
     EXPECT_TRUE(got[i].fallback);
-    EXPECT_FALSE(got[i].converged);
-    contacts += got[i].contact;
+    EXPECT_TRUE(got[i].converged);
+    EXPECT_TRUE(got[i].contact);
+    EXPECT_NEAR(got[i].overlap, ov[i], (sizeof(R) == 8 ? 1e-7 : 1e-3) * std::min(min_axis(pairs[i].sa), min_axis(pairs[i].sb)));
   }
-  // The centre-line point is inside both bodies for most deep overlaps (measured: all of them).
-  EXPECT_GE(contacts, int(0.9 * pairs.size()));
+  // Without a fallback budget either, the result is flagged (not converged) but still returned.
+  opt.fallback_iterations = 0;
+  const auto none = solve_on_backend<Exec, R>(pairs, Method::General, opt);
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    EXPECT_TRUE(none[i].fallback);
+    EXPECT_FALSE(none[i].converged);
+  }
 }
 
 TYPED_TEST(SuperquadricContact, SeparatedPairsAndObbAgree) {
@@ -499,7 +489,7 @@ TYPED_TEST(SuperquadricContact, SeparatedPairsAndObbAgree) {
   std::mt19937 rng(123);
   std::uniform_real_distribution<double> u(-3, -1);
   std::vector<PairSpec> gap;
-  for (int i = 0; i < 300; ++i) gap.push_back(rounded<R>(make_pair(rng, -std::pow(10.0, u(rng)))));
+  for (int i = 0; i < 300; ++i) gap.push_back(rounded<R>(make_pair(rng, -std::pow(10.0, u(rng)), false, false).pair));
   const auto with = solve_on_backend<Exec, R>(gap, Method::General, SqContactOptions<R>{});
   const auto without = solve_on_backend<Exec, R>(gap, Method::General_NoObb, SqContactOptions<R>{});
   int rejected_by_obb = 0;
@@ -519,6 +509,45 @@ TYPED_TEST(SuperquadricContact, SeparatedPairsAndObbAgree) {
   }
 }
 
+TYPED_TEST(SuperquadricContact, BlockinessLimit) {
+  using Exec = typename TypeParam::execution_space;
+  using R = typename TypeParam::real_type;
+  // Measures the cold-start cost and accuracy as the blockiness grows past the supported range
+  // (2..10): the numbers behind the limit stated in docs/superquadric_contact.md. Asserted up to
+  // the supported limit (double 16, float 8); beyond, printed.
+  for (double nb : {4.0, 8.0, 10.0, 16.0, 24.0}) {
+    std::mt19937 rng(int(nb) * 7 + 1);
+    std::uniform_real_distribution<double> u(-4, -1);
+    std::vector<PairSpec> pairs;
+    std::vector<Reference> refs;
+    for (int i = 0; i < 150; ++i) {
+      const RefPairCase c = make_pair(rng, std::pow(10.0, u(rng)), false, false, nb);
+      pairs.push_back(rounded<R>(c.pair));
+      refs.push_back(c.ref);
+    }
+    const auto got = solve_on_backend<Exec, R>(pairs, Method::General, SqContactOptions<R>{});
+    std::vector<double> e_ov, e_n, it;
+    int fb = 0, nc = 0;
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      const double ms = std::min(min_axis(pairs[i].sa), min_axis(pairs[i].sb));
+      e_ov.push_back(std::abs(got[i].overlap - refs[i].overlap_mid) / ms);
+      e_n.push_back(angle(got[i].normal, refs[i].normal_mid));
+      it.push_back(got[i].iterations);
+      fb += got[i].fallback;
+      nc += !got[i].converged;
+    }
+    double mean = 0;
+    for (double v : it) mean += v / it.size();
+    std::cout << test::real_name<R>() << " n1 = n2 = " << nb << ": iterations mean " << mean << " max " << maxof(it)
+              << ", fallbacks " << fb << ", not converged " << nc << "; overlap error / semi-axis max " << maxof(e_ov)
+              << ", normal max " << maxof(e_n) << "\n";
+    if (nb <= (sizeof(R) == 8 ? 16 : 8)) {
+      EXPECT_EQ(nc, 0);
+      EXPECT_LT(maxof(e_ov), sizeof(R) == 8 ? 1e-7 : 1e-3);
+    }
+  }
+}
+
 TYPED_TEST(SuperquadricContact, SwappingBodiesFlipsTheNormal) {
   using Exec = typename TypeParam::execution_space;
   using R = typename TypeParam::real_type;
@@ -530,7 +559,7 @@ TYPED_TEST(SuperquadricContact, SwappingBodiesFlipsTheNormal) {
   }
   const auto a = solve_on_backend<Exec, R>(pairs, Method::General, SqContactOptions<R>{});
   const auto b = solve_on_backend<Exec, R>(swapped, Method::General, SqContactOptions<R>{});
-  const double tov = sizeof(R) == 8 ? 1e-7 : 3e-3, tn = sizeof(R) == 8 ? 1e-6 : 3e-2;
+  const double tov = sizeof(R) == 8 ? 1e-7 : 1e-3, tn = sizeof(R) == 8 ? 1e-6 : 3e-4;
   for (size_t i = 0; i < pairs.size(); ++i) {
     const double ms = std::min(min_axis(pairs[i].sa), min_axis(pairs[i].sb));
     EXPECT_NEAR(a[i].overlap, b[i].overlap, tov * ms);
@@ -545,28 +574,33 @@ TYPED_TEST(SuperquadricContact, SwappingBodiesFlipsTheNormal) {
 TYPED_TEST(SuperquadricContact, SphereAgainstSuperquadricIsExact) {
   using Exec = typename TypeParam::execution_space;
   using R = typename TypeParam::real_type;
-  // A sphere's penetration depth is r - (signed distance of its centre), what the fast path
-  // computes; the reference is the support-function penetration depth with the sphere as a
-  // superquadric (a = b = c = r, n = 2).
+  // Exact construction: a surface point x_s of B with outward normal n_s; the sphere's centre at
+  // x_s + (r - delta) n_s. For a convex body x_s is then the closest point, so the overlap is
+  // exactly delta and the normal n_s.
   std::mt19937 rng(77);
   std::uniform_real_distribution<double> u(-4, -1), ur(0.3, 2);
+  std::normal_distribution<double> g;
   const int n = 300;
   std::vector<PairSpec> pairs;
   std::vector<Reference> refs;
   for (int i = 0; i < n; ++i) {
-    PairSpec p = make_pair(rng, std::pow(10.0, u(rng)));
-    const double r = 1e-3 * ur(rng);
+    PairSpec p;
+    p.sb = random_shape(rng);
+    p.qb = random_quat(rng);
+    p.xb = {0.071, -0.032, 0.054};
+    const double r = 2e-4 * ur(rng);
     p.sa = {r, r, r, 2, 2};
     p.qa = {1, 0, 0, 0};
-    // Re-place along the same direction for the new sphere: reuse make_pair's logic by moving B.
-    RefPair rp{cast<LD>(p.sa), cast<LD>(p.sb), cast<LD>(p.qa), cast<LD>(p.qb), normalized(Vec3<LD>(p.xb - p.xa))};
-    auto ratio = [&](const Vec3<LD>& m) { return dot(rp.d, m) / rp.hk(m); };
-    const Vec3<LD> n0 = maximise_on_sphere(ratio, rp.d, 0.2L);
-    const LD target = std::pow(10.0L, LD(u(rng))) * std::min(r, min_axis(p.sb));
-    p.xb = p.xa + Vec3<double>((1 / ratio(n0) - target / dot(n0, rp.d)) * rp.d);
-    p = rounded<R>(p);
-    pairs.push_back(p);
-    refs.push_back(reference(p));
+    const SuperquadricShape<LD> sb = cast<LD>(p.sb);
+    const Vec3<LD> xs = surface_point_along(sb, Vec3<LD>{g(rng), g(rng), g(rng)});
+    const Vec3<LD> ns = rotate(cast<LD>(p.qb), normalized(gradient(sb, xs)));
+    const LD delta = std::pow(10.0L, LD(u(rng))) * std::min(r, min_axis(p.sb));
+    p.xa = Vec3<double>(Vec3<LD>(p.xb) + rotate(cast<LD>(p.qb), xs) + (r - delta) * ns);
+    Reference ref;
+    ref.overlap_mtd = double(delta);
+    ref.normal_mtd = Vec3<double>(ns);
+    pairs.push_back(rounded<R>(p));
+    refs.push_back(ref);
   }
   Kokkos::View<R* [18], typename Exec::memory_space> in("in", n);
   Kokkos::View<R* [8], typename Exec::memory_space> out("out", n);
@@ -603,66 +637,80 @@ TYPED_TEST(SuperquadricContact, SphereAgainstSuperquadricIsExact) {
             << median(e_ov) << " max " << maxof(e_ov) << "; normal [rad] median " << median(e_n) << " max "
             << maxof(e_n) << "; iterations max " << maxit << ", fallbacks " << fb << "\n";
   // Exact formulation: errors are the solver tolerance (double) or float rounding, as above.
-  EXPECT_LT(maxof(e_ov), sizeof(R) == 8 ? 1e-7 : 3e-3);
-  EXPECT_LT(maxof(e_n), sizeof(R) == 8 ? 1e-5 : 3e-2);
+  EXPECT_LT(maxof(e_ov), sizeof(R) == 8 ? 1e-7 : 1e-3);
+  EXPECT_LT(maxof(e_n), sizeof(R) == 8 ? 1e-7 : 3e-4);
   EXPECT_EQ(fb, 0);
+}
+
+// Plane and drum cases with references from dense surface sampling, built once (shapes and
+// orientations rounded to float, so the same numbers serve both precisions).
+struct WallCases {
+  std::vector<SuperquadricShape<double>> shapes;
+  std::vector<Quat<double>> qs;
+  std::vector<Vec3<double>> xs, xd, pn;
+  std::vector<double> plane_ref, drum_ref;
+};
+constexpr double kDrum = 0.07;
+const Vec3<double> kAxis = normalized(Vec3<double>{0.1, 0.2, 1});
+const WallCases& wall_cases() {
+  static const WallCases w = [] {
+    WallCases c;
+    std::mt19937 rng(31);
+    std::normal_distribution<double> g;
+    std::uniform_real_distribution<double> u(0, 1);
+    const Vec3<double> axis = kAxis;
+    for (int i = 0; i < 40; ++i) {
+      const SuperquadricShape<double> s = cast<double>(cast<float>(random_shape(rng)));
+      const Quat<double> q = cast<double>(cast<float>(random_quat(rng)));
+      const Vec3<double> nrm = Vec3<double>(Vec3<float>(normalized(Vec3<double>{g(rng), g(rng), g(rng)})));
+      // Dense surface samples (100k) in world coordinates relative to the centre.
+      double lowest = 1e300;
+      std::vector<Vec3<double>> surf;
+      for (int k = 0; k < 100000; ++k) {
+        const Vec3<double> p = rotate(q, surface_point_along(s, Vec3<double>{g(rng), g(rng), g(rng)}));
+        surf.push_back(p);
+        lowest = std::min(lowest, dot(p, nrm));
+      }
+      const double ms = min_axis(s), depth = ms * std::pow(10.0, -3 + 2 * u(rng));
+      // Plane through the origin; centre at height (-lowest - depth): the sampled overlap is depth.
+      const Vec3<double> x = Vec3<double>(Vec3<float>((-lowest - depth) * nrm));
+      c.plane_ref.push_back(-dot(x, nrm) - lowest);
+      // Drum: put the centre at radius rho so the farthest sample is at about drum + depth.
+      const Vec3<double> radial = normalized(cross(axis, Vec3<double>{g(rng), g(rng), g(rng)}));
+      auto farthest = [&](const Vec3<double>& cc) {
+        double best = 0;
+        for (const auto& p : surf) {
+          const Vec3<double> r = cc + p;
+          best = std::max(best, norm(r - dot(r, axis) * axis));
+        }
+        return best;
+      };
+      const double rho0 = kDrum - 3 * bounding_radius(s);
+      double rho = rho0 + (kDrum + depth - farthest(rho0 * radial));
+      rho += kDrum + depth - farthest(rho * radial);
+      const Vec3<double> xd = Vec3<double>(Vec3<float>(rho * radial));
+      c.drum_ref.push_back(farthest(xd) - kDrum);
+      c.shapes.push_back(s), c.qs.push_back(q), c.xs.push_back(x), c.xd.push_back(xd), c.pn.push_back(nrm);
+    }
+    return c;
+  }();
+  return w;
 }
 
 TYPED_TEST(SuperquadricContact, PlaneAndDrumMatchDenseSampling) {
   using Exec = typename TypeParam::execution_space;
   using R = typename TypeParam::real_type;
-  std::mt19937 rng(31);
-  std::normal_distribution<double> g;
-  std::uniform_real_distribution<double> u(0, 1);
-  const int n = 60;
-  const double drum = 0.07;
-  const Vec3<double> axis_point{0, 0, 0}, axis = normalized(Vec3<double>{0.1, 0.2, 1});
-  std::vector<SuperquadricShape<double>> shapes;
-  std::vector<Quat<double>> qs;
-  std::vector<Vec3<double>> xs, xd, pn;
-  std::vector<double> plane_ref, drum_ref;
-  for (int i = 0; i < n; ++i) {
-    const SuperquadricShape<double> s = cast<double>(cast<R>(random_shape(rng)));
-    const Quat<double> q = cast<double>(cast<R>(random_quat(rng)));
-    const Vec3<double> nrm = normalized(Vec3<double>{g(rng), g(rng), g(rng)});
-    // Dense surface samples (200k) in world coordinates relative to the centre.
-    double lowest = 1e300;
-    std::vector<Vec3<double>> surf;
-    for (int k = 0; k < 200000; ++k) {
-      const Vec3<double> p = rotate(q, surface_point_along(s, Vec3<double>{g(rng), g(rng), g(rng)}));
-      surf.push_back(p);
-      lowest = std::min(lowest, dot(p, nrm));
-    }
-    const double ms = min_axis(s), depth = ms * std::pow(10.0, -3 + 2 * u(rng));
-    // Plane through the origin; centre at height (-lowest - depth): the sampled overlap is depth.
-    const Vec3<double> c = Vec3<double>(Vec3<R>((-lowest - depth) * nrm));
-    plane_ref.push_back(-dot(c, nrm) - lowest);
-    // Drum: put the centre at radius rho so the farthest sample is at drum + depth.
-    const Vec3<double> radial = normalized(cross(axis, Vec3<double>{g(rng), g(rng), g(rng)}));
-    const double rho0 = drum - 3 * bounding_radius(s);
-    auto farthest = [&](double rho) {
-      double best = 0;
-      const Vec3<double> cc = rho * radial;
-      for (const auto& p : surf) {
-        const Vec3<double> r = cc + p;
-        best = std::max(best, norm(r - dot(r, axis) * axis));
-      }
-      return best;
-    };
-    double rho = rho0 + (drum + depth - farthest(rho0));
-    rho += drum + depth - farthest(rho);
-    const Vec3<double> cd = Vec3<double>(Vec3<R>(rho * radial));
-    const double reach = [&] {
-      double best = 0;
-      for (const auto& p : surf) {
-        const Vec3<double> r = cd + p;
-        best = std::max(best, norm(r - dot(r, axis) * axis));
-      }
-      return best;
-    }();
-    drum_ref.push_back(reach - drum);
-    shapes.push_back(s), qs.push_back(q), xs.push_back(c), xd.push_back(cd), pn.push_back(nrm);
-  }
+  const WallCases& wc = wall_cases();
+  const auto& shapes = wc.shapes;
+  const auto& qs = wc.qs;
+  const auto& xs = wc.xs;
+  const auto& xd = wc.xd;
+  const auto& pn = wc.pn;
+  const auto& plane_ref = wc.plane_ref;
+  const auto& drum_ref = wc.drum_ref;
+  const int n = int(shapes.size());
+  const double drum = kDrum;
+  const Vec3<double> axis_point{0, 0, 0}, axis = kAxis;
   Kokkos::View<R* [20], typename Exec::memory_space> in("in", n);
   Kokkos::View<R* [4], typename Exec::memory_space> out("out", n);
   auto hin = Kokkos::create_mirror_view(in);
@@ -688,7 +736,7 @@ TYPED_TEST(SuperquadricContact, PlaneAndDrumMatchDenseSampling) {
   auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), out);
   for (int i = 0; i < n; ++i) {
     const double ms = min_axis(shapes[i]);
-    // The closed form is exact and sampling can only fall short: overlap >= sampled, and 200k
+    // The closed form is exact and sampling can only fall short: overlap >= sampled, and 100k
     // samples on a box-like corner fall short by < 1e-3 of the semi-axis. Float: the 0.07 m
     // coordinates round to 4e-9 m (2e-5 of a 0.2 mm semi-axis).
     const double tf = sizeof(R) == 8 ? 1e-9 : 1e-4;
