@@ -1,0 +1,72 @@
+// The accumulation strategies (half list + atomics, half list + ScatterView, full list) give the
+// same forces and torques to round-off on a dense random packing with friction and rotation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <cstdlib>
+
+#include "backends.hpp"
+#include "kernels/simulation.hpp"
+#include "scene_builder.hpp"
+
+namespace tumbler {
+namespace {
+
+template <class C>
+class ForceAccumulationTest : public ::testing::Test {};
+TYPED_TEST_SUITE(ForceAccumulationTest, test::AllConfigs);
+
+template <class Real, class Exec>
+HostParticles run_with(Accumulation acc, std::vector<double>& f_out) {
+  Scene s = test::basic_scene(1e6, 0.5, 0.4, 1e-5);
+  s.interaction_default.rolling_friction = 0.05;
+  s.species.push_back(test::sphere_species("small", 1e-3));
+  s.species.push_back(test::sphere_species("large", 2e-3));
+  s.planes.push_back(test::floor_plane());
+  Simulation<Real, Exec> sim(s);
+  sim.set_accumulation(acc);
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  // Spheres on a lattice with jitter so that many overlap a little.
+  int k = 0;
+  for (int a = 0; a < 8; ++a)
+    for (int b = 0; b < 8; ++b)
+      for (int c = 0; c < 5; ++c, ++k)
+        sim.add_particle(k % 3 == 0 ? 1 : 0, {a * 2.6e-3 + 2e-4 * u(gen), b * 2.6e-3 + 2e-4 * u(gen), 1.5e-3 + c * 2.6e-3},
+                         {0.05 * u(gen), 0.05 * u(gen), 0.05 * u(gen)}, {10 * u(gen), 10 * u(gen), 10 * u(gen)});
+  sim.setup();
+  // Five steps: the springs are in use, and no contact has yet opened or closed at a step
+  // that round-off could shift (which would make the runs diverge legitimately).
+  sim.advance(5);
+  auto f = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim.particles().f);
+  auto t = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim.particles().torque);
+  auto h = sim.host_particles();
+  f_out.assign(6 * h.n, 0);
+  for (std::size_t i = 0; i < h.n; ++i)
+    for (int d = 0; d < 3; ++d) { f_out[6 * h.id(i) + d] = f(i, d); f_out[6 * h.id(i) + 3 + d] = t(i, d); }
+  EXPECT_GT(sim.report().contacts, 100);
+  return h;
+}
+
+TYPED_TEST(ForceAccumulationTest, StrategiesAgreeToRoundOff) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  std::vector<double> fa, fs, ff;
+  run_with<R, E>(Accumulation::HalfAtomic, fa);
+  run_with<R, E>(Accumulation::HalfScatter, fs);
+  run_with<R, E>(Accumulation::Full, ff);
+  double scale = 0;
+  for (double v : fa) scale = std::max(scale, std::fabs(v));
+  // Round-off of sums of ~12 terms over 5 steps, relative to the largest force/torque
+  // component: 1e-9 in double (unit round-off 1e-16 amplified by the stiff contacts), 1e-3 in
+  // float (unit round-off 6e-8).
+  const double tol = (sizeof(R) == 8 ? 1e-9 : 1e-3) * scale;
+  for (std::size_t k = 0; k < fa.size(); ++k) {
+    EXPECT_NEAR(fs[k], fa[k], tol) << "scatter vs atomic, entry " << k;
+    EXPECT_NEAR(ff[k], fa[k], tol) << "full vs half, entry " << k;
+  }
+}
+
+}  // namespace
+}  // namespace tumbler

@@ -1,0 +1,113 @@
+// Binning + Verlet list against brute force: for random polydisperse configurations (size ratio
+// 3:1) in open (walled) and periodic boxes, the list holds exactly the pairs within
+// r_i + r_j + skin, no more, no less, on every backend, as half and as full list.
+#include <gtest/gtest.h>
+
+#include <random>
+#include <set>
+#include <utility>
+
+#include "backends.hpp"
+#include "kernels/contact_history.hpp"
+#include "kernels/neighbor_list.hpp"
+
+namespace tumbler {
+namespace {
+
+template <class C>
+class NeighborListTest : public ::testing::Test {};
+TYPED_TEST_SUITE(NeighborListTest, test::AllConfigs);
+
+template <class Real, class Exec>
+struct RadiusView {
+  Kokkos::View<const Real*, typename Exec::memory_space> r;
+  KOKKOS_INLINE_FUNCTION Real operator()(int i) const { return r(i); }
+};
+
+struct Config { int n; bool periodic[3]; double box; };
+
+template <class Real, class Exec>
+void check_against_brute_force(const Config& cfg, unsigned seed, bool half) {
+  using mem = typename Exec::memory_space;
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  const int n = cfg.n;
+  Kokkos::View<Real* [3], mem> x("x", n);
+  Kokkos::View<Real*, mem> r("r", n);
+  auto hx = Kokkos::create_mirror_view(x);
+  auto hr = Kokkos::create_mirror_view(r);
+  const double rmin = 0.01, rmax = 0.03;  // size ratio 3:1
+  for (int i = 0; i < n; ++i) {
+    for (int d = 0; d < 3; ++d) hx(i, d) = Real(cfg.box * u(gen));
+    hr(i) = Real(rmin + (rmax - rmin) * u(gen));
+  }
+  Kokkos::deep_copy(x, hx);
+  Kokkos::deep_copy(r, hr);
+  Domain<Real> dom;
+  for (int d = 0; d < 3; ++d) { dom.lo[d] = 0; dom.hi[d] = Real(cfg.box); dom.periodic[d] = cfg.periodic[d]; }
+  const Real skin = Real(0.005);
+  CellGrid<Real, Exec> grid;
+  bin_particles(x, n, Real(2 * rmax) + skin, dom, grid);
+  NeighborList<Exec> nl;
+  build_neighbor_list(x, n, RadiusView<Real, Exec>{r}, skin, dom, grid, half, nl);
+
+  auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), nl.offsets);
+  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), nl.neighbors);
+  std::set<std::pair<int, int>> got, want;
+  for (int i = 0; i < n; ++i)
+    for (int k = off(i); k < off(i + 1); ++k) {
+      const bool fresh = got.insert({i, nb(k)}).second;
+      EXPECT_TRUE(fresh) << "duplicate entry " << i << "," << nb(k);
+    }
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      if (i == j || (half && j < i)) continue;
+      const Vec3<Real> d = dom.separation(Vec3<Real>{hx(i, 0), hx(i, 1), hx(i, 2)}, Vec3<Real>{hx(j, 0), hx(j, 1), hx(j, 2)});
+      const Real cut = hr(i) + hr(j) + skin;
+      if (norm2(d) < cut * cut) want.insert({i, j});
+    }
+  EXPECT_EQ(got, want) << "n = " << n << " half = " << half;
+  EXPECT_EQ(nl.pairs, int(want.size()));
+}
+
+TYPED_TEST(NeighborListTest, OpenBoxMatchesBruteForce) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  for (unsigned seed : {1u, 2u, 3u}) {
+    check_against_brute_force<R, E>({600, {false, false, false}, 0.6}, seed, true);
+    check_against_brute_force<R, E>({600, {false, false, false}, 0.6}, seed, false);
+  }
+}
+
+TYPED_TEST(NeighborListTest, PeriodicBoxMatchesBruteForce) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  for (unsigned seed : {4u, 5u}) {
+    check_against_brute_force<R, E>({500, {true, true, true}, 0.5}, seed, true);
+    check_against_brute_force<R, E>({500, {true, false, true}, 0.5}, seed, false);
+  }
+  // A box only a little larger than three cells: the stencil must not visit a cell twice.
+  check_against_brute_force<R, E>({120, {true, true, true}, 0.2}, 9u, true);
+}
+
+// Dense cluster: most particles in a tiny corner, one far away (the grid must stay bounded).
+TYPED_TEST(NeighborListTest, FarOutlierKeepsGridBounded) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  using mem = typename E::memory_space;
+  const int n = 200;
+  Kokkos::View<R* [3], mem> x("x", n);
+  auto hx = Kokkos::create_mirror_view(x);
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<double> u(0, 0.1);
+  for (int i = 0; i < n; ++i) for (int d = 0; d < 3; ++d) hx(i, d) = R(u(gen));
+  hx(n - 1, 0) = R(1e4);
+  Kokkos::deep_copy(x, hx);
+  Domain<R> dom;
+  CellGrid<R, E> grid;
+  bin_particles(x, n, R(0.01), dom, grid);
+  EXPECT_LE(long(grid.ncells()), 8L * n + 27);
+}
+
+}  // namespace
+}  // namespace tumbler
