@@ -106,8 +106,8 @@ struct NumericsSpec {
   double skin = -1;                 // neighbour skin (m); <0: 0.1 x smallest diameter
   Accumulation accumulation = Accumulation::Auto;
   DampingForm damping = DampingForm::Liggghts;
-  double newton_tolerance = 1e-10;  // superquadric contact, relative to the size
-  int newton_max_iterations = 20;
+  double newton_tolerance = 1e-8;   // superquadric contact: normal and surface mismatch (relative)
+  int newton_max_iterations = 16;
   CurvatureRule curvature = CurvatureRule::Mean;
   bool sort_particles = true;       // reorder by cell at list rebuilds
   double guard_max_overlap = 0.2;   // fraction of the smaller radius that stops the run

@@ -1,19 +1,19 @@
 #include <cmath>
 
-#include "core/error.hpp"
 #include "shapes/mass_properties.hpp"
+#include "shapes/superquadric.hpp"
+#include "shapes/superquadric_mass.hpp"
 
 namespace tumbler {
 
 MassProperties superquadric_mass_properties(double a, double b, double c, double n1, double n2, double density) {
-  if (n1 != 2 || n2 != 2) throw Error("superquadric", "mass properties for blockiness other than 2 are not built yet");
+  const SuperquadricShape<double> sh{a, b, c, n1, n2};
+  const SuperquadricMass sm = superquadric_mass(sh);
   MassProperties m;
-  m.volume = 4.0 / 3.0 * M_PI * a * b * c;
-  m.mass = density * m.volume;
-  m.inertia[0] = m.mass * (b * b + c * c) / 5;
-  m.inertia[1] = m.mass * (a * a + c * c) / 5;
-  m.inertia[2] = m.mass * (a * a + b * b) / 5;
-  m.bounding_radius = std::fmax(a, std::fmax(b, c));
+  m.volume = sm.volume;
+  m.mass = density * sm.volume;
+  for (int k = 0; k < 3; ++k) m.inertia[k] = density * sm.inertia[k];
+  m.bounding_radius = bounding_radius(sh);
   return m;
 }
 

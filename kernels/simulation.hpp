@@ -20,6 +20,8 @@
 #include "kernels/force_accumulation.hpp"
 #include "kernels/insertion.hpp"
 #include "kernels/neighbor_list.hpp"
+#include "kernels/rigid_rotation.hpp"
+#include "kernels/superquadric_pair.hpp"
 #include "kernels/walls.hpp"
 
 namespace tumbler {
@@ -41,6 +43,8 @@ struct StepReport {
   int nonfinite = 0;           // particles with non-finite velocity after the step
   std::int64_t rebuilds = 0;   // neighbour-list builds so far
   std::int64_t neighbor_pairs = 0;
+  // Superquadric narrow phase, summed over the run (0 in sphere-only scenes).
+  std::int64_t newton_solves = 0, newton_iterations = 0, newton_fallbacks = 0, newton_unconverged = 0;
 };
 
 struct EnergyReport {
@@ -56,7 +60,7 @@ class Simulation {
  public:
   using mem = typename Exec::memory_space;
   using Vec3View = Kokkos::View<Real* [3], mem>;
-  static constexpr int kHistoryWidth = 3;
+  static constexpr int kHistoryWidth = HasSQ ? kSqHistoryWidth : 3;
 
   explicit Simulation(const Scene& scene);
 
@@ -125,6 +129,9 @@ class Simulation {
   SplitMix64 rng_{0};
   bool force_rebuild_ = true;
   StepReport report_;
+  Kokkos::View<long long*, mem> sq_counters_;
+  SqContactOptions<Real> sq_options_;
+  std::int64_t fallbacks_before_ = 0;  // restored from a checkpoint
 };
 
 }  // namespace tumbler

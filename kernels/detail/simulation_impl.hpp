@@ -85,6 +85,21 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
       throw Error(scene_.source_path, "drum uses an unknown material ('" + d.mantle_material + "', '" + d.end_material + "')");
   }
   nwalls_ = (has_drum_ ? 3 : 0) + nplanes_;
+  sq_counters_ = Kokkos::View<long long*, mem>("sq_counters", kSqCounters);
+  sq_options_.max_iterations = scene_.numerics.newton_max_iterations;
+  // Float cannot resolve tolerances below ~1e-5 of the size (docs/superquadric_contact.md).
+  sq_options_.tolerance = Real(sizeof(Real) == 8 ? scene_.numerics.newton_tolerance : std::max(scene_.numerics.newton_tolerance, 2e-5));
+  if (scene_.numerics.curvature == CurvatureRule::Gaussian)
+    throw Error(scene_.source_path + " [numerics].curvature", "the 'gaussian' rule is not available in this version",
+                "\"mean\" (default) or \"bounding\"");
+  for (std::size_t k = 0; k < ns; ++k) {
+    const auto& sp = tables_.species[k];
+    const double nmax = std::max(sp.n1, sp.n2);
+    if (sp.shape == kSuperquadric && sizeof(Real) == 4 && nmax > 8)
+      throw Error(scene_.source_path + " species '" + tables_.species_names[k] + "'",
+                  "blockiness " + std::to_string(nmax) + " in float precision: the contact solver is not reliable beyond 8 in float",
+                  "blockiness <= 8 with precision = \"float\", or precision = \"double\" (tested to 10)");
+  }
   acc_.mode = scene_.numerics.accumulation;
   set_accumulation(acc_.mode);
 
@@ -308,8 +323,21 @@ struct PairEval {
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
   const int n = int(p_.size);
-  PairEval<Real, Exec> eval{SphereContact<Real, Exec>{p_.x, p_.v, p_.omega, p_.species, species_, pairs_, domain_, dt_}, hist_.values};
-  const ContactStats<Real> cs = acc_.accumulate(nl_, eval, p_.f, p_.torque);
+  const SphereContact<Real, Exec> sc{p_.x, p_.v, p_.omega, p_.species, species_, pairs_, domain_, dt_};
+  ContactStats<Real> cs;
+  if constexpr (HasSQ) {
+    const MixedContact<Real, Exec> eval{sc, p_.q, hist_.values, sq_counters_, sq_options_,
+                                        scene_.numerics.curvature == CurvatureRule::Bounding};
+    cs = acc_.accumulate(nl_, eval, p_.f, p_.torque);
+    auto hc = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sq_counters_);
+    report_.newton_solves = hc(0);
+    report_.newton_iterations = hc(1);
+    report_.newton_fallbacks = fallbacks_before_ + hc(2);
+    report_.newton_unconverged = hc(3);
+  } else {
+    const PairEval<Real, Exec> eval{sc, hist_.values};
+    cs = acc_.accumulate(nl_, eval, p_.f, p_.torque);
+  }
 
   // Per particle: gravity, walls, then (kick) the closing half-step of velocity Verlet.
   auto x = p_.x; auto v = p_.v; auto w = p_.omega; auto f = p_.f; auto t = p_.torque; auto q = p_.q;
@@ -329,37 +357,51 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
         const Vec3<Real> xi = load3<Real>(x, i), vi = load3<Real>(v, i), wi = load3<Real>(w, i);
         Vec3<Real> fi = load3<Real>(f, i) + s.mass * g;
         Vec3<Real> ti = load3<Real>(t, i);
+        const bool sq = HasSQ && s.shape == kSuperquadric;
+        const Quat<Real> qi = sq ? load4<Real>(q, i) : Quat<Real>{};
+        Real r_eff = s.radius;
         auto apply = [&](const WallTouch<Real>& touch, int slot, int material, const Vec3<Real>& wall_v) {
           Vec3<Real> h{wh(i, 3 * slot), wh(i, 3 * slot + 1), wh(i, 3 * slot + 2)};
-          const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, s.radius, s.mass, pp(s.material, material), h, dt);
+          const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, r_eff, s.mass, pp(s.material, material), h, dt);
           wh(i, 3 * slot) = h.x; wh(i, 3 * slot + 1) = h.y; wh(i, 3 * slot + 2) = h.z;
           if (r.touching) { fi += r.force_i; ti += r.torque_i; wc += 1; }
         };
+        auto plane_touch = [&](const PlaneWall<Real>& pw) {
+          if constexpr (HasSQ) { if (sq) return superquadric_plane_touch(s, xi, qi, pw, r_eff); }
+          return sphere_plane(xi, s.radius, pw);
+        };
         if (has_drum) {
-          const WallTouch<Real> m = sphere_mantle(xi, s.radius, drum);
+          WallTouch<Real> m;
+          if constexpr (HasSQ) { if (sq) m = superquadric_mantle_touch(s, xi, qi, drum, r_eff); else m = sphere_mantle(xi, s.radius, drum); }
+          else m = sphere_mantle(xi, s.radius, drum);
           apply(m, 0, drum.mantle_material, m.overlap > Real(0) ? drum_velocity(drum, omega_d, m.point) : Vec3<Real>{});
           if (drum.end_plates) {
             for (int e = 0; e < 2; ++e) {
-              const WallTouch<Real> pt = sphere_plane(xi, s.radius, drum_end_plate(drum, e));
+              const WallTouch<Real> pt = plane_touch(drum_end_plate(drum, e));
               apply(pt, 1 + e, drum.end_material, pt.overlap > Real(0) ? drum_velocity(drum, omega_d, pt.point) : Vec3<Real>{});
             }
           }
         }
         for (int k = 0; k < nplanes; ++k) {
-          const WallTouch<Real> pt = sphere_plane(xi, s.radius, planes(k));
+          const WallTouch<Real> pt = plane_touch(planes(k));
           apply(pt, (has_drum ? 3 : 0) + k, planes(k).material, Vec3<Real>{});
         }
         store3(f, i, fi);
         store3(t, i, ti);
         if (kick) {
           const Vec3<Real> vn = vi + (half * s.inv_mass) * fi;
-          // Spheres: isotropic inertia.
-          const Vec3<Real> wn = wi + (half * s.inv_inertia[0]) * ti;
+          // Spheres: isotropic inertia. Superquadrics: half-kick of the angular momentum.
+          Vec3<Real> wn = wi + (half * s.inv_inertia[0]) * ti;
+          if (sq) {
+            const Vec3<Real> wb = rotate_inv(qi, wi);
+            const Vec3<Real> L = rotate(qi, Vec3<Real>{s.inertia[0] * wb.x, s.inertia[1] * wb.y, s.inertia[2] * wb.z}) + half * ti;
+            const Vec3<Real> lb = rotate_inv(qi, L);
+            wn = rotate(qi, Vec3<Real>{s.inv_inertia[0] * lb.x, s.inv_inertia[1] * lb.y, s.inv_inertia[2] * lb.z});
+          }
           store3(v, i, vn);
           store3(w, i, wn);
           if (!(kmath::isfinite(vn.x) && kmath::isfinite(vn.y) && kmath::isfinite(vn.z))) nf += 1;
         }
-        (void)q;
       },
       wall_contacts, nonfinite);
   report_.contacts = cs.contacts;
@@ -379,7 +421,7 @@ template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::initial_integrate() {
   const int n = int(p_.size);
   auto x = p_.x; auto v = p_.v; auto w = p_.omega; auto f = p_.f; auto t = p_.torque; auto xb = x_build_;
-  auto species = p_.species; auto sp = species_;
+  auto species = p_.species; auto sp = species_; auto q = p_.q;
   const Real dt = dt_, half = Real(0.5) * dt_;
   const Domain<Real> dom = domain_;
   Real max_disp2 = 0;
@@ -391,7 +433,18 @@ void Simulation<Real, Exec, HasSQ>::initial_integrate() {
         const Vec3<Real> xn = load3<Real>(x, i) + dt * vn;
         store3(v, i, vn);
         store3(x, i, xn);
-        store3(w, i, load3<Real>(w, i) + (half * s.inv_inertia[0]) * load3<Real>(t, i));
+        if (HasSQ && s.shape == kSuperquadric) {
+          // Half-kick of L, then the NO_SQUISH free-rotor step over dt (kernels/rigid_rotation.hpp).
+          Quat<Real> qi = load4<Real>(q, i);
+          const Vec3<Real> wb = rotate_inv(qi, load3<Real>(w, i));
+          const Vec3<Real> L = rotate(qi, Vec3<Real>{s.inertia[0] * wb.x, s.inertia[1] * wb.y, s.inertia[2] * wb.z}) + half * load3<Real>(t, i);
+          Vec3<Real> lb = rotate_inv(qi, L);
+          free_rotor_step(qi, lb, s.inv_inertia, dt);
+          store4(q, i, qi);
+          store3(w, i, rotate(qi, Vec3<Real>{s.inv_inertia[0] * lb.x, s.inv_inertia[1] * lb.y, s.inv_inertia[2] * lb.z}));
+        } else {
+          store3(w, i, load3<Real>(w, i) + (half * s.inv_inertia[0]) * load3<Real>(t, i));
+        }
         const Real d2 = norm2(dom.separation(xn, load3<Real>(xb, i)));
         if (d2 > m) m = d2;
       },
@@ -467,6 +520,7 @@ RunState Simulation<Real, Exec, HasSQ>::state() const {
   s.inserted = inserted_;
   s.inserted_per_species = inserted_per_species_;
   s.rng_state = rng_.state;
+  s.newton_fallbacks = report_.newton_fallbacks;
   s.particles = host_particles();
   s.scene_text = scene_.source_text;
   s.precision = sizeof(Real) == 8 ? "double" : "float";
@@ -521,6 +575,9 @@ void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
   step_ = s.step; time_ = s.time; drum_angle_ = s.drum_angle; next_id_ = s.next_id; inserted_ = s.inserted;
   if (!s.inserted_per_species.empty()) inserted_per_species_ = s.inserted_per_species;
   rng_.state = s.rng_state;
+  fallbacks_before_ = s.newton_fallbacks;
+  Kokkos::deep_copy(sq_counters_, 0LL);
+  report_.newton_fallbacks = s.newton_fallbacks;
   ensure_capacity(std::max<std::size_t>(n, 16));
   p_.size = n;
   auto x = Kokkos::create_mirror_view(p_.x); auto v = Kokkos::create_mirror_view(p_.v);
