@@ -1,9 +1,13 @@
+# Benchmarks: scene-level throughput (bench_drum) and Google Benchmark kernel benchmarks.
+add_executable(bench_drum bench_drum.cpp)
+target_link_libraries(bench_drum PRIVATE tumbler_kernels tumbler_io tumbler_warnings)
+
 find_package(benchmark QUIET)
-file(GLOB TUMBLER_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+file(GLOB TUMBLER_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_kernel_*.cpp)
 if(benchmark_FOUND)
   foreach(src ${TUMBLER_BENCH_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE tumbler_kernels tumbler_io benchmark::benchmark tumbler_warnings)
+    target_link_libraries(${name} PRIVATE tumbler_kernels benchmark::benchmark tumbler_warnings)
   endforeach()
 endif()

@@ -48,7 +48,7 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
     }
   Kokkos::deep_copy(pairs_, hp);
 
-  skin_ = scene_.numerics.skin > 0 ? Real(scene_.numerics.skin) : Real(0.2 * rmin);
+  skin_ = scene_.numerics.skin >= 0 ? Real(scene_.numerics.skin) : Real(0.2 * rmin);
   cell_size_ = Real(2) * max_bounding_radius_ + skin_;
 
   // Walls: drum mantle and end plates first (history slots 0..2), then planes.
