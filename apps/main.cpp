@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <exception>
+#include <string>
 
 #include "apps/commands.hpp"
 #include "core/error.hpp"
@@ -47,6 +48,13 @@ int main(int argc, char** argv) {
   auto* info = app.add_subcommand("info", "Print the version, Kokkos version, backends, threads and precisions");
   info->add_option("--threads,-t", threads, threads_help);
 
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string cmd = argv[1];
+    if (cmd != "run" && cmd != "check" && cmd != "analyze" && cmd != "info") {
+      fmt::print(stderr, "tumbler: error: unknown command '{}' (valid: run, check, analyze, info; see tumbler --help)\n", cmd);
+      return tumbler::app::kExitError;
+    }
+  }
   CLI11_PARSE(app, argc, argv);
   int rc = 0;
   try {

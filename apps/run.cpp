@@ -89,6 +89,9 @@ std::string human_time(double s) {
 
 int cmd_run(const RunOptions& o) {
   using clock = std::chrono::steady_clock;
+  // From here on SIGINT/SIGTERM only set a flag: the loop writes a checkpoint and stops.
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
   Scene scene = io::load_scene(o.scene);
   std::string out = o.out;
   if (out.empty() && !o.resume.empty()) out = fs::path(o.resume).parent_path().string();
@@ -160,8 +163,6 @@ int cmd_run(const RunOptions& o) {
     log.say(false, "checkpoint ({}) at t = {:g} s, step {}: {}", why, engine->time(), engine->step(), ckpt);
   };
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
   const auto t0 = clock::now();
   auto last_ckpt_wall = t0, last_progress = t0;
   const std::int64_t step0 = engine->step();

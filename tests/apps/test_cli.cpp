@@ -1,0 +1,125 @@
+// The tumbler program as a user meets it: --help everywhere, info, check, and bad input at the
+// command line ending in a clear message and exit code 1, never a crash or a half-written output.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result { int rc; std::string out; };
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string("OMP_NUM_THREADS=1 ") + TUMBLER_EXE + " " + args + " 2>&1";
+  Result r{0, ""};
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), int(buf.size()), p)) r.out += buf.data();
+  const int status = pclose(p);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+fs::path tmp(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("tumbler_cli_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+const std::string demo = std::string(TUMBLER_SOURCE_DIR) + "/scenes/demo.toml";
+
+TEST(Cli, HelpOnEverySubcommand) {
+  for (const char* sub : {"", "run", "check", "analyze", "info"}) {
+    const Result r = run(std::string(sub) + " --help");
+    EXPECT_EQ(r.rc, 0) << sub << ": " << r.out;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub;
+  }
+}
+
+TEST(Cli, InfoNamesVersionsBackendsAndPrecisions) {
+  const Result r = run("info");
+  EXPECT_EQ(r.rc, 0);
+  for (const char* s : {"tumbler ", "Kokkos ", "serial", "openmp", "double", "float", "threads"}) EXPECT_NE(r.out.find(s), std::string::npos) << s;
+}
+
+TEST(Cli, CheckPrintsTimeScalesAndCounts) {
+  const Result r = run("check " + demo + " --sample-steps 5");
+  EXPECT_EQ(r.rc, 0) << r.out;
+  for (const char* s : {"Rayleigh time", "Hertz contact time", "fill fraction", "particles", "memory estimate", "estimated run time"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+}
+
+TEST(Cli, CheckWarnsWhenTheStepIsTooLarge) {
+  const fs::path d = tmp("dt");
+  std::ifstream in(demo);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text.replace(text.find("dt = 1.6e-5"), 11, "dt = 1e-4");
+  std::ofstream(d / "s.toml") << text;
+  const Result r = run("check " + (d / "s.toml").string() + " --sample-steps 0");
+  EXPECT_EQ(r.rc, 0);
+  EXPECT_NE(r.out.find("WARNING: dt > 0.2 T_R"), std::string::npos) << r.out;
+  fs::remove_all(d);
+}
+
+TEST(Cli, BadInputsFailCleanly) {
+  const fs::path d = tmp("bad");
+  std::ofstream(d / "a_file") << "x";
+  // A scene whose insertion cannot succeed: 5000 large spheres in a tiny region, one batch.
+  std::ifstream in(demo);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  std::string crowded = text;
+  crowded.replace(crowded.find("total_count = 2500"), 18, "total_count = 90000");
+  crowded.replace(crowded.find("batch_size = 1250"), 17, "batch_size = 0");
+  std::ofstream(d / "crowded.toml") << crowded;
+  std::ofstream(d / "malformed.toml") << "[simulation\ndt = 1";
+  struct Case { std::string args, expect; };
+  const Case cases[] = {
+      {"run " + (d / "missing.toml").string() + " --out " + (d / "o1").string(), "does not exist"},
+      {"run " + (d / "malformed.toml").string() + " --out " + (d / "o2").string(), "malformed.toml"},
+      {"run " + demo + " --out " + (d / "a_file").string(), "not a directory"},
+      {"run " + demo + " --out " + (d / "a_file" / "sub").string(), "cannot be created"},
+      {"run " + demo + " --out " + (d / "o3").string() + " --backend vulkan", "vulkan"},
+      {"run " + demo + " --out " + (d / "o4").string() + " --threads 0", "threads"},
+      {"run " + (d / "crowded.toml").string() + " --out " + (d / "o5").string(), "cannot hold"},
+      {"run " + demo + " --out " + (d / "o6").string() + " --resume " + (d / "a_file").string(), "a_file"},
+      {"check " + (d / "malformed.toml").string(), "malformed.toml"},
+      {"analyze " + (d / "missing_dir").string(), "missing_dir"},
+      {"analyze " + d.string(), "trajectory.h5"},
+      {"frobnicate", "frobnicate"},
+  };
+  for (const auto& c : cases) {
+    const Result r = run(c.args);
+    EXPECT_NE(r.rc, 0) << c.args;
+    EXPECT_LT(r.rc, 128) << "crashed: " << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.args << "\n" << r.out;
+  }
+  // No half-written output: failed runs created no output directory.
+  for (const char* o : {"o1", "o2", "o3", "o4", "o5", "o6"}) EXPECT_FALSE(fs::exists(d / o)) << o;
+  fs::remove_all(d);
+}
+
+TEST(Cli, ResumeRefusesADifferentScene) {
+  const fs::path d = tmp("other");
+  std::ifstream in(demo);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  std::string shortrun = text;
+  shortrun.replace(shortrun.find("end_time = 1.6"), 14, "end_time = 0.002");
+  std::ofstream(d / "short.toml") << shortrun;
+  ASSERT_EQ(run("run " + (d / "short.toml").string() + " --out " + (d / "o").string() + " --quiet").rc, 0);
+  const Result r = run("run " + demo + " --out " + (d / "o").string() + " --resume " + (d / "o" / "checkpoint.h5").string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.out.find("different scene"), std::string::npos) << r.out;
+  fs::remove_all(d);
+}
+
+}  // namespace
