@@ -48,10 +48,13 @@ KOKKOS_INLINE_FUNCTION HertzForce<Real> hertz_mindlin(const PairParams<Real>& p,
   const Real ft_len = norm(ft);
   const Real limit = p.friction * tabs(fn);
   if (ft_len > limit) {
-    // Sliding: cap the force, and set the spring to the value that reproduces the capped force.
+    // Sliding: cap the force, and set the spring so that its elastic force alone is the capped
+    // force (−k_t ξ = F_t, as LIGGGHTS). Folding the damping in (ξ = −(F_t + γ_t v_t)/k_t) stores
+    // a spring pointing against the slip whenever γ_t|v_t| > μ|F_n|; once k_t grows with δ the
+    // next step's friction then pushes along the slip (tests/physics/test_oblique_impact.cpp).
     const Real scale = ft_len > Real(0) ? limit / ft_len : Real(0);
     ft *= scale;
-    s = kt > Real(0) ? Real(-1) / kt * (ft + gt * vt) : Vec3<Real>{};
+    s = kt > Real(0) ? Real(-1) / kt * ft : Vec3<Real>{};
   }
   xi = s;
   return {fn * n + ft, fn};
