@@ -95,11 +95,13 @@ struct SphereContact {
 };
 
 // Force of a wall on a particle from a WallTouch (any shape): Hertz–Mindlin with the wall's
-// material, R* = radius of the particle's curvature at the contact, m* = m.
+// material, R* = radius of the particle's curvature at the contact, m* = m. The wall moves with
+// velocity wall_velocity at the contact point and turns with wall_omega.
 template <class Real>
 KOKKOS_INLINE_FUNCTION PairForce<Real> wall_force(const WallTouch<Real>& t, const Vec3<Real>& xp, const Vec3<Real>& vp,
-                                                  const Vec3<Real>& wp, const Vec3<Real>& wall_velocity, Real r_eff,
-                                                  Real mass, const PairParams<Real>& p, Vec3<Real>& xi, Real dt) {
+                                                  const Vec3<Real>& wp, const Vec3<Real>& wall_velocity,
+                                                  const Vec3<Real>& wall_omega, Real r_eff, Real mass,
+                                                  const PairParams<Real>& p, Vec3<Real>& xi, Real dt) {
   PairForce<Real> out{{}, {}, {}, Real(0), false};
   if (t.overlap <= Real(0)) { xi = Vec3<Real>{}; return out; }
   const Vec3<Real> contact = t.point + (Real(0.5) * t.overlap) * t.normal;
@@ -108,7 +110,8 @@ KOKKOS_INLINE_FUNCTION PairForce<Real> wall_force(const WallTouch<Real>& t, cons
   const HertzForce<Real> h = hertz_mindlin(p, t.overlap, r_eff, mass, t.normal, v_rel, xi, dt);
   out.force_i = h.force;
   out.torque_i = cross(arm, h.force);
-  if (p.rolling_friction > Real(0)) out.torque_i += rolling_torque(p.rolling_friction, r_eff, h.normal_force, wp);
+  // Rolling resistance acts on the rotation relative to the wall (a drum turns with ω_wall).
+  if (p.rolling_friction > Real(0)) out.torque_i += rolling_torque(p.rolling_friction, r_eff, h.normal_force, wp - wall_omega);
   out.touching = true;
   return out;
 }

@@ -225,7 +225,20 @@ void Simulation<Real, Exec, HasSQ>::insert_batch() {
   for (const auto& s : tables_.species) radii.push_back(s.radius);
   const auto placed = place_particles(scene_.insertion, todo, radii, existing, rng_, scene_.source_path + " [insertion]");
   std::vector<Vec3<double>> vel(placed.size(), Vec3<double>{scene_.insertion.velocity[0], scene_.insertion.velocity[1], scene_.insertion.velocity[2]});
+  const std::size_t first = p_.size;
   append_particles(placed, vel);
+  if (HasSQ) {
+    // Superquadrics start with uniformly random orientations (Shoemake's method).
+    auto hq = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.q);
+    for (std::size_t k = 0; k < placed.size(); ++k) {
+      if (tables_.species[placed[k].species].shape != kSuperquadric) continue;
+      const double u1 = rng_.uniform(), u2 = 2 * M_PI * rng_.uniform(), u3 = 2 * M_PI * rng_.uniform();
+      const double a = std::sqrt(1 - u1), b = std::sqrt(u1);
+      hq(first + k, 0) = Real(a * std::sin(u2)); hq(first + k, 1) = Real(a * std::cos(u2));
+      hq(first + k, 2) = Real(b * std::sin(u3)); hq(first + k, 3) = Real(b * std::cos(u3));
+    }
+    Kokkos::deep_copy(p_.q, hq);
+  }
   for (const auto& pp : placed) inserted_per_species_[pp.species] += 1;
   inserted_ += std::int64_t(placed.size());
 }
@@ -360,9 +373,9 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
         const bool sq = HasSQ && s.shape == kSuperquadric;
         const Quat<Real> qi = sq ? load4<Real>(q, i) : Quat<Real>{};
         Real r_eff = s.radius;
-        auto apply = [&](const WallTouch<Real>& touch, int slot, int material, const Vec3<Real>& wall_v) {
+        auto apply = [&](const WallTouch<Real>& touch, int slot, int material, const Vec3<Real>& wall_v, const Vec3<Real>& wall_w) {
           Vec3<Real> h{wh(i, 3 * slot), wh(i, 3 * slot + 1), wh(i, 3 * slot + 2)};
-          const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, r_eff, s.mass, pp(s.material, material), h, dt);
+          const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, wall_w, r_eff, s.mass, pp(s.material, material), h, dt);
           wh(i, 3 * slot) = h.x; wh(i, 3 * slot + 1) = h.y; wh(i, 3 * slot + 2) = h.z;
           if (r.touching) { fi += r.force_i; ti += r.torque_i; wc += 1; }
         };
@@ -371,20 +384,22 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
           return sphere_plane(xi, s.radius, pw);
         };
         if (has_drum) {
+          // nvcc: an extended lambda must not first-capture a variable (drum) inside if constexpr.
           WallTouch<Real> m;
-          if constexpr (HasSQ) { if (sq) m = superquadric_mantle_touch(s, xi, qi, drum, r_eff); else m = sphere_mantle(xi, s.radius, drum); }
-          else m = sphere_mantle(xi, s.radius, drum);
-          apply(m, 0, drum.mantle_material, m.overlap > Real(0) ? drum_velocity(drum, omega_d, m.point) : Vec3<Real>{});
+          if (!sq) m = sphere_mantle(xi, s.radius, drum);
+          if constexpr (HasSQ) { if (sq) m = superquadric_mantle_touch(s, xi, qi, drum, r_eff); }
+          const Vec3<Real> drum_w = omega_d * drum.axis;
+          apply(m, 0, drum.mantle_material, m.overlap > Real(0) ? drum_velocity(drum, omega_d, m.point) : Vec3<Real>{}, drum_w);
           if (drum.end_plates) {
             for (int e = 0; e < 2; ++e) {
               const WallTouch<Real> pt = plane_touch(drum_end_plate(drum, e));
-              apply(pt, 1 + e, drum.end_material, pt.overlap > Real(0) ? drum_velocity(drum, omega_d, pt.point) : Vec3<Real>{});
+              apply(pt, 1 + e, drum.end_material, pt.overlap > Real(0) ? drum_velocity(drum, omega_d, pt.point) : Vec3<Real>{}, drum_w);
             }
           }
         }
         for (int k = 0; k < nplanes; ++k) {
           const WallTouch<Real> pt = plane_touch(planes(k));
-          apply(pt, (has_drum ? 3 : 0) + k, planes(k).material, Vec3<Real>{});
+          apply(pt, (has_drum ? 3 : 0) + k, planes(k).material, Vec3<Real>{}, Vec3<Real>{});
         }
         store3(f, i, fi);
         store3(t, i, ti);
