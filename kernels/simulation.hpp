@@ -96,11 +96,14 @@ class Simulation {
   RunState state() const;
   void restore(const RunState& s);
 
- private:
-  void insert_batch();
+  // Steps of step(); public only because nvcc rejects an extended (KOKKOS_LAMBDA) lambda whose
+  // enclosing member function is private or protected. Not part of the interface.
   void rebuild();
   void compute_forces(bool kick);
   void initial_integrate();
+
+ private:
+  void insert_batch();
   void append_particles(const std::vector<PlacedParticle>& placed, const std::vector<Vec3<double>>& vel);
   void ensure_capacity(std::size_t n);
   void update_drum(double t);
