@@ -6,3 +6,9 @@ else()
   add_library(tumbler_analysis INTERFACE)
   target_link_libraries(tumbler_analysis INTERFACE tumbler_io Eigen3::Eigen)
 endif()
+
+# toml++ does not compile through nvcc (cudafe++ breaks its generic lambdas). analyze.cpp uses no Kokkos,
+# so with a CUDA Kokkos, nvcc_wrapper hands it to the host compiler alone.
+if(Kokkos_CXX_COMPILER_ID STREQUAL "NVIDIA")
+  set_source_files_properties(analyze.cpp PROPERTIES COMPILE_OPTIONS --host-only)
+endif()
