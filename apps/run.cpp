@@ -209,8 +209,13 @@ int cmd_run(const RunOptions& o) {
     if (g_signal.load() != 0) {
       const int sig = g_signal.load();
       if (!ckpt_due) save(sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "stop");
-      log.say(true, "\ntumbler: stopped at t = {:g} s (step {}) by {}; checkpoint written.\n  Resume with: tumbler run {} --out {} --resume {}",
-              t, engine->step(), sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "--stop-after", o.scene, out, ckpt);
+      const char* by = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "--stop-after";
+      if (scene.checkpoint.enabled)
+        log.say(true, "\ntumbler: stopped at t = {:g} s (step {}) by {}; checkpoint written.\n  Resume with: tumbler run {} --out {} --resume {}",
+                t, engine->step(), by, o.scene, out, ckpt);
+      else
+        log.say(true, "\ntumbler: stopped at t = {:g} s (step {}) by {}; no checkpoint: [checkpoint] enabled = false in {}", t,
+                engine->step(), by, o.scene);
       return sig == SIGTERM ? 143 : kExitInterrupted;
     }
     if (!o.quiet && (std::chrono::duration<double>(now - last_progress).count() >= 1.0 || engine->step() >= total_steps)) {

@@ -19,6 +19,8 @@ struct PairForce {
   Vec3<Real> torque_j;  // torque on j
   Real overlap_ratio;   // overlap / smaller bounding radius (for the guard), 0 if apart
   bool touching;
+  int newton_iterations = 0;  // superquadric narrow phase (0 for spheres)
+  int newton_flags = 0;       // bit 0: solved, bit 1: fallback ran, bit 2: unconverged (no force)
 };
 
 // Statistics of one force evaluation, reduced over pairs and walls.
@@ -27,12 +29,21 @@ struct ContactStats {
   int contacts = 0;
   Real max_overlap_ratio = 0;
   int worst_pair_first = -1;  // index of the particle with the largest overlap ratio
+  // Superquadric narrow phase: solves, Newton iterations, fallbacks, unconverged (no force).
+  long long newton[4] = {0, 0, 0, 0};
+  KOKKOS_INLINE_FUNCTION void count(const PairForce<Real>& r) {
+    if (r.newton_flags & 1) { newton[0] += 1; newton[1] += r.newton_iterations; }
+    if (r.newton_flags & 2) newton[2] += 1;
+    if (r.newton_flags & 4) newton[3] += 1;
+  }
   KOKKOS_INLINE_FUNCTION ContactStats& operator+=(const ContactStats& o) {
+    for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
     contacts += o.contacts;
     if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
     return *this;
   }
   KOKKOS_INLINE_FUNCTION void operator+=(const volatile ContactStats& o) volatile {
+    for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
     contacts += o.contacts;
     if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
   }
@@ -61,7 +72,7 @@ struct SphereContact {
   Real dt;
 
   KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(int i, int j, Vec3<Real>& xi) const {
-    PairForce<Real> out{{}, {}, {}, Real(0), false};
+    PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
     const SpeciesParams<Real>& si = sp(species(i));
     const SpeciesParams<Real>& sj = sp(species(j));
     const Vec3<Real> d = domain.separation(load3<Real>(x, i), load3<Real>(x, j));
@@ -102,7 +113,7 @@ KOKKOS_INLINE_FUNCTION PairForce<Real> wall_force(const WallTouch<Real>& t, cons
                                                   const Vec3<Real>& wp, const Vec3<Real>& wall_velocity,
                                                   const Vec3<Real>& wall_omega, Real r_eff, Real mass,
                                                   const PairParams<Real>& p, Vec3<Real>& xi, Real dt) {
-  PairForce<Real> out{{}, {}, {}, Real(0), false};
+  PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
   if (t.overlap <= Real(0)) { xi = Vec3<Real>{}; return out; }
   const Vec3<Real> contact = t.point + (Real(0.5) * t.overlap) * t.normal;
   const Vec3<Real> arm = contact - xp;

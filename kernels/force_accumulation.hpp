@@ -45,13 +45,17 @@ struct ForceAccumulator {
     auto neighbors = nl.neighbors;
     ContactStats<Real> stats;
     using Stats = ContactStats<Real>;
+    // Dynamic scheduling: particles are ordered by cell, so a static split would give one thread
+    // the dense bottom of a drum bed and the other the sparse top.
+    using Policy = Kokkos::RangePolicy<Exec, Kokkos::Schedule<Kokkos::Dynamic>>;
     if (mode == Accumulation::Full) {
       Kokkos::parallel_reduce(
-          "tumbler::pairs_full", Kokkos::RangePolicy<Exec>(0, n),
+          "tumbler::pairs_full", Policy(0, n),
           KOKKOS_LAMBDA(int i, Stats& s) {
             Vec3<Real> fi, ti;
             for (int k = offsets(i); k < offsets(i + 1); ++k) {
               const PairForce<Real> r = eval(i, neighbors(k), k);
+              s.count(r);
               if (!r.touching) continue;
               fi += r.force_i;
               ti += r.torque_i;
@@ -79,7 +83,7 @@ struct ForceAccumulator {
       auto sfc = sf;
       auto stc = st;
       Kokkos::parallel_reduce(
-          "tumbler::pairs_scatter", Kokkos::RangePolicy<Exec>(0, n),
+          "tumbler::pairs_scatter", Policy(0, n),
           KOKKOS_LAMBDA(int i, Stats& s) {
             auto fa = sfc.access();
             auto ta = stc.access();
@@ -87,6 +91,7 @@ struct ForceAccumulator {
             for (int k = offsets(i); k < offsets(i + 1); ++k) {
               const int j = neighbors(k);
               const PairForce<Real> r = eval(i, j, k);
+              s.count(r);
               if (!r.touching) continue;
               fi += r.force_i;
               ti += r.torque_i;
@@ -104,12 +109,13 @@ struct ForceAccumulator {
     }
     constexpr bool plain = exec_is_serial<Exec>();
     Kokkos::parallel_reduce(
-        "tumbler::pairs_atomic", Kokkos::RangePolicy<Exec>(0, n),
+        "tumbler::pairs_atomic", Policy(0, n),
         KOKKOS_LAMBDA(int i, Stats& s) {
           Vec3<Real> fi, ti;
           for (int k = offsets(i); k < offsets(i + 1); ++k) {
             const int j = neighbors(k);
             const PairForce<Real> r = eval(i, j, k);
+            s.count(r);
             if (!r.touching) continue;
             fi += r.force_i;
             ti += r.torque_i;

@@ -132,7 +132,7 @@ class Simulation {
   SplitMix64 rng_{0};
   bool force_rebuild_ = true;
   StepReport report_;
-  Kokkos::View<long long*, mem> sq_counters_;
+  long long newton_totals_[4] = {0, 0, 0, 0};  // solves, iterations, fallbacks, unconverged
   SqContactOptions<Real> sq_options_;
   std::int64_t fallbacks_before_ = 0;  // restored from a checkpoint
 };

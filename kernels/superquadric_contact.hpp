@@ -288,6 +288,9 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact(
   out.warm.point_b = mul_transpose(mb, x - cb);
   out.warm.lambda = lam;
   out.scale = Real(0.5) * (e.a.G + e.b.G);
+  // Separated (the surfaces scaled by t meet: t > 1 means a gap): no surface points needed. The
+  // margin keeps pairs within the solver tolerance of touching on the full path.
+  if (ok && out.scale > Real(1) + Real(10) * opt.tolerance) return out;
   // Common normal (B to A), symmetric in the two gradients.
   const Vec3<Real> n = normalized(normalized(e.b.grad) - normalized(e.a.grad));
   const Mat3<Real> id = identity3<Real>();

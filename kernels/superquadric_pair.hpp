@@ -11,9 +11,6 @@ namespace tumbler {
 
 inline constexpr int kSqHistoryWidth = 10;
 
-// Counters of the narrow phase, summed over the run: [0] solves, [1] Newton iterations,
-// [2] fallbacks (first attempt failed, robust path ran), [3] unconverged (no force applied).
-inline constexpr int kSqCounters = 4;
 
 template <class Real>
 KOKKOS_INLINE_FUNCTION SuperquadricShape<Real> shape_of(const SpeciesParams<Real>& s) {
@@ -33,7 +30,6 @@ struct MixedContact {
   SphereContact<Real, Exec> sphere;
   Kokkos::View<const Real* [4], mem> q;
   Kokkos::View<Real* [kSqHistoryWidth], mem> hist;
-  Kokkos::View<long long*, mem> counters;
   SqContactOptions<Real> opt;
   bool bounding_rule;  // curvature rule "bounding": R* from the bounding radii
 
@@ -50,7 +46,7 @@ struct MixedContact {
       hist(k, 0) = spring.x; hist(k, 1) = spring.y; hist(k, 2) = spring.z;
       return r;
     }
-    PairForce<Real> out{{}, {}, {}, Real(0), false};
+    PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
     const Vec3<Real> xi = load3<Real>(sphere.x, i);
     const Vec3<Real> xj = xi - sphere.domain.separation(xi, load3<Real>(sphere.x, j));
     const Real reach = si.radius + sj.radius;
@@ -74,20 +70,19 @@ struct MixedContact {
         hist(k, 9) = c.warm.lambda;
       }
     }
-    if (c.iterations > 0) {
-      Kokkos::atomic_add(&counters(0), 1LL);
-      Kokkos::atomic_add(&counters(1), (long long)c.iterations);
-    }
-    if (c.fallback) Kokkos::atomic_add(&counters(2), 1LL);
+    // Counted through the force kernel's reduction (no shared atomics in the hot loop).
+    out.newton_iterations = c.iterations;
+    out.newton_flags = (c.iterations > 0 ? 1 : 0) | (c.fallback ? 2 : 0);
     if (c.contact && !c.converged) {
       // The answer may be far off: apply no force this step, but count it (never silent).
-      Kokkos::atomic_add(&counters(3), 1LL);
+      out.newton_flags |= 4;
       return out;
     }
     if (!c.contact || !(c.overlap > Real(0))) {
       hist(k, 0) = hist(k, 1) = hist(k, 2) = Real(0);
       return out;
     }
+    const int flags = out.newton_flags, iters = out.newton_iterations;
     const Real r_eff = bounding_rule ? si.radius * sj.radius / (si.radius + sj.radius) : combine_radii(c.radius_a, c.radius_b);
     const Real m_eff = si.mass * sj.mass / (si.mass + sj.mass);
     const Vec3<Real> arm_i = c.point - xi, arm_j = c.point - xj;
@@ -107,6 +102,8 @@ struct MixedContact {
     const Real smaller = tmin(tmin(tmin(si.a, si.b), si.c), tmin(tmin(sj.a, sj.b), sj.c));
     out.overlap_ratio = c.overlap / smaller;
     out.touching = true;
+    out.newton_flags = flags;
+    out.newton_iterations = iters;
     return out;
   }
 };

@@ -1,6 +1,7 @@
 // Scene-level throughput: settle a scene (untimed), then time a number of steps and print one
 // JSON object with particle-steps per second, per backend, thread count and precision.
 //   bench_drum SCENE [--settle-steps S] [--steps N] [--backend serial|openmp|cuda] [--float]
+//              [--accumulation A] [--save CKPT | --resume CKPT]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -8,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "core/kokkos_compat.hpp"
+#include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
 #include "kernels/engine.hpp"
 
@@ -19,7 +21,7 @@ int main(int argc, char** argv) {
   std::string scene_path = argv[1], backend;
   long settle = 20000, steps = 2000;
   bool use_float = false;
-  std::string acc;
+  std::string acc, save, resume;
   for (int k = 2; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&] { return k + 1 < argc ? std::string(argv[++k]) : std::string(); };
@@ -28,6 +30,8 @@ int main(int argc, char** argv) {
     else if (a == "--backend") backend = next();
     else if (a == "--float") use_float = true;
     else if (a == "--accumulation") acc = next();
+    else if (a == "--save") save = next();      // write the settled state here
+    else if (a == "--resume") resume = next();  // start from a saved settled state
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
   tumbler::initialize_kokkos(-1);
@@ -39,8 +43,13 @@ int main(int argc, char** argv) {
     else if (acc == "half_scatter") s.numerics.accumulation = tumbler::Accumulation::HalfScatter;
     else if (acc == "full") s.numerics.accumulation = tumbler::Accumulation::Full;
     auto e = tumbler::make_engine(s, backend);
-    e->setup();
-    e->advance(settle);
+    if (resume.empty()) {
+      e->setup();
+      e->advance(settle);
+      if (!save.empty()) tumbler::io::write_checkpoint(save, e->state());
+    } else {
+      e->restore(tumbler::io::read_checkpoint(resume));
+    }
     const auto rb = e->report().rebuilds;
     const auto t0 = std::chrono::steady_clock::now();
     e->advance(steps);

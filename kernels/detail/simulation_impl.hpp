@@ -23,7 +23,7 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   const std::size_t ns = tables_.species.size();
   species_ = Kokkos::View<SpeciesParams<Real>*, mem>("species", ns);
   auto hs = Kokkos::create_mirror_view(species_);
-  double rmin = 1e300;
+  double rmin = 1e300;  // smallest bounding radius
   for (std::size_t k = 0; k < ns; ++k) {
     const auto& s = tables_.species[k];
     SpeciesParams<Real> r;
@@ -33,7 +33,7 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
     for (int d = 0; d < 3; ++d) { r.inertia[d] = Real(s.inertia[d]); r.inv_inertia[d] = Real(s.inv_inertia[d]); }
     hs(k) = r;
     max_bounding_radius_ = std::max<Real>(max_bounding_radius_, r.radius);
-    rmin = std::min(rmin, std::min(s.a, std::min(s.b, s.c)));
+    rmin = std::min(rmin, s.radius);
     if (!HasSQ && s.shape == kSuperquadric)
       throw Error(scene_.source_path, "species '" + tables_.species_names[k] + "' is a superquadric but the engine was built for spheres only");
   }
@@ -85,7 +85,6 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
       throw Error(scene_.source_path, "drum uses an unknown material ('" + d.mantle_material + "', '" + d.end_material + "')");
   }
   nwalls_ = (has_drum_ ? 3 : 0) + nplanes_;
-  sq_counters_ = Kokkos::View<long long*, mem>("sq_counters", kSqCounters);
   sq_options_.max_iterations = scene_.numerics.newton_max_iterations;
   // Float cannot resolve tolerances below ~1e-5 of the size (docs/superquadric_contact.md).
   sq_options_.tolerance = Real(sizeof(Real) == 8 ? scene_.numerics.newton_tolerance : std::max(scene_.numerics.newton_tolerance, 2e-5));
@@ -117,13 +116,14 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::set_accumulation(Accumulation a) {
   if (a == Accumulation::Auto) {
-    // Measured defaults (docs/performance.md): plain half list on Serial, full list on OpenMP
-    // (no atomics, deterministic), atomics on GPUs.
+    // Measured defaults (docs/performance.md): plain half list on Serial; on OpenMP the full list
+    // (no atomics, deterministic) for spheres, but a half list with atomics when superquadrics
+    // make every pair evaluation expensive (a full list solves each contact twice); atomics on GPUs.
 #ifdef KOKKOS_ENABLE_CUDA
-    a = std::is_same<Exec, Kokkos::Cuda>::value ? Accumulation::HalfAtomic : Accumulation::Full;
-#else
-    a = exec_is_serial<Exec>() ? Accumulation::HalfAtomic : Accumulation::Full;
+    if (std::is_same<Exec, Kokkos::Cuda>::value) a = Accumulation::HalfAtomic;
+    else
 #endif
+    a = exec_is_serial<Exec>() || HasSQ ? Accumulation::HalfAtomic : Accumulation::Full;
   }
   if (a != acc_.mode) force_rebuild_ = true;
   acc_.mode = a;
@@ -339,14 +339,16 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
   const SphereContact<Real, Exec> sc{p_.x, p_.v, p_.omega, p_.species, species_, pairs_, domain_, dt_};
   ContactStats<Real> cs;
   if constexpr (HasSQ) {
-    const MixedContact<Real, Exec> eval{sc, p_.q, hist_.values, sq_counters_, sq_options_,
-                                        scene_.numerics.curvature == CurvatureRule::Bounding};
+    const MixedContact<Real, Exec> eval{sc, p_.q, hist_.values, sq_options_, scene_.numerics.curvature == CurvatureRule::Bounding};
     cs = acc_.accumulate(nl_, eval, p_.f, p_.torque);
-    auto hc = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sq_counters_);
-    report_.newton_solves = hc(0);
-    report_.newton_iterations = hc(1);
-    report_.newton_fallbacks = fallbacks_before_ + hc(2);
-    report_.newton_unconverged = hc(3);
+    newton_totals_[0] += cs.newton[0];
+    newton_totals_[1] += cs.newton[1];
+    newton_totals_[2] += cs.newton[2];
+    newton_totals_[3] += cs.newton[3];
+    report_.newton_solves = newton_totals_[0];
+    report_.newton_iterations = newton_totals_[1];
+    report_.newton_fallbacks = fallbacks_before_ + newton_totals_[2];
+    report_.newton_unconverged = newton_totals_[3];
   } else {
     const PairEval<Real, Exec> eval{sc, hist_.values};
     cs = acc_.accumulate(nl_, eval, p_.f, p_.torque);
@@ -591,7 +593,7 @@ void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
   if (!s.inserted_per_species.empty()) inserted_per_species_ = s.inserted_per_species;
   rng_.state = s.rng_state;
   fallbacks_before_ = s.newton_fallbacks;
-  Kokkos::deep_copy(sq_counters_, 0LL);
+  for (auto& c : newton_totals_) c = 0;
   report_.newton_fallbacks = s.newton_fallbacks;
   ensure_capacity(std::max<std::size_t>(n, 16));
   p_.size = n;
