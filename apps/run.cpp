@@ -240,6 +240,12 @@ int cmd_run(const RunOptions& o) {
   log.say(true, "finished: t = {:g} s, {} steps in {:.1f} s wall, {:.3g} particle-steps/s ({} backend, {} threads, {})",
           engine->time(), engine->step() - step0, wall, particle_steps / std::max(wall, 1e-9), engine->backend(),
           Kokkos::DefaultHostExecutionSpace().concurrency(), engine->precision());
+  if (engine->superquadrics()) {
+    const StepReport& r = engine->report();
+    log.say(true, "superquadric contacts: {} Newton solves, {:.2f} iterations each on average, {} fallbacks to the robust path, {} unconverged (no force applied that step)",
+            r.newton_solves, r.newton_solves > 0 ? double(r.newton_iterations) / double(r.newton_solves) : 0.0, r.newton_fallbacks,
+            r.newton_unconverged);
+  }
   log.say(true, "outputs: {}{}", out, output ? " (trajectory.h5, trajectory.xdmf for ParaView, checkpoint.h5, run.log)" : "");
   return kExitOk;
 }

@@ -1,8 +1,13 @@
-// Instantiation of the engine for the Cuda backend in float precision.
+// Instantiation of the engine for the Cuda backend in float precision (spheres only, and with
+// superquadrics): the only place these Simulation types are compiled.
+#define TUMBLER_INSTANTIATE_SIMULATION
 #include "kernels/detail/engine_impl.hpp"
 
-namespace tumbler::detail {
 #ifdef KOKKOS_ENABLE_CUDA
+template class tumbler::Simulation<float, Kokkos::Cuda, false>;
+template class tumbler::Simulation<float, Kokkos::Cuda, true>;
+
+namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_cuda_float(const Scene& s) { return make_engine_for<float, Kokkos::Cuda>(s, "cuda"); }
-#endif
 }  // namespace tumbler::detail
+#endif

@@ -1,8 +1,13 @@
-// Instantiation of the engine for the Serial backend in double precision.
+// Instantiation of the engine for the Serial backend in double precision (spheres only, and with
+// superquadrics): the only place these Simulation types are compiled.
+#define TUMBLER_INSTANTIATE_SIMULATION
 #include "kernels/detail/engine_impl.hpp"
 
-namespace tumbler::detail {
 #ifdef KOKKOS_ENABLE_SERIAL
+template class tumbler::Simulation<double, Kokkos::Serial, false>;
+template class tumbler::Simulation<double, Kokkos::Serial, true>;
+
+namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_serial_double(const Scene& s) { return make_engine_for<double, Kokkos::Serial>(s, "serial"); }
-#endif
 }  // namespace tumbler::detail
+#endif

@@ -140,3 +140,23 @@ class Simulation {
 }  // namespace tumbler
 
 #include "kernels/detail/simulation_impl.hpp"
+
+// Every backend/precision/shape combination is compiled once, in kernels/engine_<backend>_<real>.cpp;
+// other translation units (tests, benchmarks) link to it instead of instantiating it again.
+#ifndef TUMBLER_INSTANTIATE_SIMULATION
+#define TUMBLER_EXTERN_SIMULATION(Exec)                       \
+  extern template class tumbler::Simulation<double, Exec, false>; \
+  extern template class tumbler::Simulation<double, Exec, true>;  \
+  extern template class tumbler::Simulation<float, Exec, false>;  \
+  extern template class tumbler::Simulation<float, Exec, true>;
+#ifdef KOKKOS_ENABLE_SERIAL
+TUMBLER_EXTERN_SIMULATION(Kokkos::Serial)
+#endif
+#ifdef KOKKOS_ENABLE_OPENMP
+TUMBLER_EXTERN_SIMULATION(Kokkos::OpenMP)
+#endif
+#ifdef KOKKOS_ENABLE_CUDA
+TUMBLER_EXTERN_SIMULATION(Kokkos::Cuda)
+#endif
+#undef TUMBLER_EXTERN_SIMULATION
+#endif
