@@ -71,6 +71,27 @@ struct SphereContact {
   Domain<Real> domain;
   Real dt;
 
+  // Hertz–Mindlin force and torques of a contact with normal n (from j to i) and lever arms to
+  // the contact point, for any pair of shapes; updates the spring xi.
+  KOKKOS_INLINE_FUNCTION PairForce<Real> contact_force(const PairParams<Real>& p, Real overlap, Real r_eff, Real m_eff,
+                                                       const Vec3<Real>& n, const Vec3<Real>& arm_i, const Vec3<Real>& arm_j,
+                                                       int i, int j, Vec3<Real>& xi) const {
+    PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
+    const Vec3<Real> wi = load3<Real>(omega, i), wj = load3<Real>(omega, j);
+    const Vec3<Real> v_rel = load3<Real>(v, i) + cross(wi, arm_i) - load3<Real>(v, j) - cross(wj, arm_j);
+    const HertzForce<Real> h = hertz_mindlin(p, overlap, r_eff, m_eff, n, v_rel, xi, dt);
+    out.force_i = h.force;
+    out.torque_i = cross(arm_i, h.force);
+    out.torque_j = cross(arm_j, -h.force);
+    if (p.rolling_friction > Real(0)) {
+      const Vec3<Real> tr = rolling_torque(p.rolling_friction, r_eff, h.normal_force, wi - wj);
+      out.torque_i += tr;
+      out.torque_j -= tr;
+    }
+    out.touching = true;
+    return out;
+  }
+
   KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(int i, int j, Vec3<Real>& xi) const {
     PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
     const SpeciesParams<Real>& si = sp(species(i));
@@ -87,18 +108,7 @@ struct SphereContact {
     // Lever arms to the contact point, which sits inside the overlap zone.
     const Vec3<Real> arm_i = -(si.radius - Real(0.5) * overlap) * n;
     const Vec3<Real> arm_j = (sj.radius - Real(0.5) * overlap) * n;
-    const Vec3<Real> wi = load3<Real>(omega, i), wj = load3<Real>(omega, j);
-    const Vec3<Real> v_rel = load3<Real>(v, i) + cross(wi, arm_i) - load3<Real>(v, j) - cross(wj, arm_j);
-    const PairParams<Real>& p = pp(si.material, sj.material);
-    const HertzForce<Real> h = hertz_mindlin(p, overlap, r_eff, m_eff, n, v_rel, xi, dt);
-    out.force_i = h.force;
-    out.torque_i = cross(arm_i, h.force);
-    out.torque_j = cross(arm_j, -h.force);
-    if (p.rolling_friction > Real(0)) {
-      const Vec3<Real> tr = rolling_torque(p.rolling_friction, r_eff, h.normal_force, wi - wj);
-      out.torque_i += tr;
-      out.torque_j -= tr;
-    }
+    out = contact_force(pp(si.material, sj.material), overlap, r_eff, m_eff, n, arm_i, arm_j, i, j, xi);
     out.overlap_ratio = overlap / tmin(si.radius, sj.radius);
     out.touching = true;
     return out;

@@ -85,20 +85,9 @@ struct MixedContact {
     const int flags = out.newton_flags, iters = out.newton_iterations;
     const Real r_eff = bounding_rule ? si.radius * sj.radius / (si.radius + sj.radius) : combine_radii(c.radius_a, c.radius_b);
     const Real m_eff = si.mass * sj.mass / (si.mass + sj.mass);
-    const Vec3<Real> arm_i = c.point - xi, arm_j = c.point - xj;
-    const Vec3<Real> wi = load3<Real>(sphere.omega, i), wj = load3<Real>(sphere.omega, j);
-    const Vec3<Real> v_rel = load3<Real>(sphere.v, i) + cross(wi, arm_i) - load3<Real>(sphere.v, j) - cross(wj, arm_j);
-    const PairParams<Real>& p = sphere.pp(si.material, sj.material);
-    const HertzForce<Real> h = hertz_mindlin(p, c.overlap, r_eff, m_eff, c.normal, v_rel, spring, sphere.dt);
+    out = sphere.contact_force(sphere.pp(si.material, sj.material), c.overlap, r_eff, m_eff, c.normal, c.point - xi,
+                               c.point - xj, i, j, spring);
     hist(k, 0) = spring.x; hist(k, 1) = spring.y; hist(k, 2) = spring.z;
-    out.force_i = h.force;
-    out.torque_i = cross(arm_i, h.force);
-    out.torque_j = cross(arm_j, -h.force);
-    if (p.rolling_friction > Real(0)) {
-      const Vec3<Real> tr = rolling_torque(p.rolling_friction, r_eff, h.normal_force, wi - wj);
-      out.torque_i += tr;
-      out.torque_j -= tr;
-    }
     const Real smaller = tmin(tmin(tmin(si.a, si.b), si.c), tmin(tmin(sj.a, sj.b), sj.c));
     out.overlap_ratio = c.overlap / smaller;
     out.touching = true;
