@@ -184,13 +184,25 @@ int cmd_run(const RunOptions& o) {
       const std::string what = rep.nonfinite > 0 ? fmt::format("{} particles have non-finite velocities", rep.nonfinite)
                                                  : fmt::format("an overlap of {:.1f}% of the smaller radius (limit {:.0f}%)",
                                                                100 * rep.max_overlap_ratio, 100 * guard);
+      const bool dt_small = dt <= 0.2 * ts.rayleigh && dt <= ts.hertz / 20;
+      const std::string cause =
+          rep.nonfinite > 0 || !dt_small
+              ? fmt::format("the time step {:g} s is too large for the contact stiffness ({:.2f} of the Rayleigh time {:.3g} s, 1/{:.0f} of "
+                            "the Hertz contact time {:.3g} s), or particles were inserted overlapping",
+                            dt, dt / ts.rayleigh, ts.rayleigh, ts.hertz / dt, ts.hertz)
+              : fmt::format("the particles are too soft for their impact speed (the time step is fine: {:.2f} T_R); the Hertz overlap "
+                            "grows as v^0.8 / E^0.4",
+                            dt / ts.rayleigh);
+      const std::string remedy =
+          rep.nonfinite > 0 || !dt_small
+              ? fmt::format("use dt <= {:.3g} s (0.2 T_R) or a softer youngs_modulus", 0.2 * ts.rayleigh)
+              : std::string("use a stiffer youngs_modulus (with the smaller dt that tumbler check suggests), lower insertion "
+                            "heights or velocities, or allow more with numerics.guard_max_overlap");
       log.say(true,
               "tumbler: error: the run is unstable at step {} (t = {:g} s): {}, worst at particle id {}.\n"
-              "  Likely cause: the time step {:g} s is too large for the contact stiffness ({:.2f} of the Rayleigh time {:.3g} s, "
-              "{:.3f} of the Hertz contact time {:.3g} s) or particles were inserted overlapping.\n"
-              "  Remedy: use dt <= {:.3g} s (0.2 T_R), or a softer youngs_modulus; resume from the last good checkpoint {} after fixing.",
-              engine->step(), engine->time(), what, rep.worst_particle_id, dt, dt / ts.rayleigh, ts.rayleigh, dt / ts.hertz,
-              ts.hertz, 0.2 * ts.rayleigh, scene.checkpoint.enabled ? ckpt : std::string("(checkpoints are off)"));
+              "  Likely cause: {}.\n  Remedy: {}; the last good state is the checkpoint {}.",
+              engine->step(), engine->time(), what, rep.worst_particle_id, cause, remedy,
+              scene.checkpoint.enabled ? ckpt : std::string("(checkpoints are off)"));
       return kExitUnstable;
     }
     const double t = engine->time();
