@@ -36,6 +36,11 @@ struct ContactStats {
     if (r.newton_flags & 2) newton[2] += 1;
     if (r.newton_flags & 4) newton[3] += 1;
   }
+  // One touching pair seen from particle i.
+  KOKKOS_INLINE_FUNCTION void add_contact(const PairForce<Real>& r, int i) {
+    contacts += 1;
+    if (r.overlap_ratio > max_overlap_ratio) { max_overlap_ratio = r.overlap_ratio; worst_pair_first = i; }
+  }
   KOKKOS_INLINE_FUNCTION ContactStats& operator+=(const ContactStats& o) {
     for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
     contacts += o.contacts;

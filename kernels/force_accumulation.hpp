@@ -59,8 +59,7 @@ struct ForceAccumulator {
               if (!r.touching) continue;
               fi += r.force_i;
               ti += r.torque_i;
-              s.contacts += 1;
-              if (r.overlap_ratio > s.max_overlap_ratio) { s.max_overlap_ratio = r.overlap_ratio; s.worst_pair_first = i; }
+              s.add_contact(r, i);
             }
             store3(f, i, fi);
             store3(t, i, ti);
@@ -96,8 +95,7 @@ struct ForceAccumulator {
               fi += r.force_i;
               ti += r.torque_i;
               for (int d = 0; d < 3; ++d) { fa(j, d) += -r.force_i[d]; ta(j, d) += r.torque_j[d]; }
-              s.contacts += 1;
-              if (r.overlap_ratio > s.max_overlap_ratio) { s.max_overlap_ratio = r.overlap_ratio; s.worst_pair_first = i; }
+              s.add_contact(r, i);
             }
             for (int d = 0; d < 3; ++d) { fa(i, d) += fi[d]; ta(i, d) += ti[d]; }
           },
@@ -123,8 +121,7 @@ struct ForceAccumulator {
               if (plain) { f(j, d) -= r.force_i[d]; t(j, d) += r.torque_j[d]; }
               else { Kokkos::atomic_add(&f(j, d), -r.force_i[d]); Kokkos::atomic_add(&t(j, d), r.torque_j[d]); }
             }
-            s.contacts += 1;
-            if (r.overlap_ratio > s.max_overlap_ratio) { s.max_overlap_ratio = r.overlap_ratio; s.worst_pair_first = i; }
+            s.add_contact(r, i);
           }
           for (int d = 0; d < 3; ++d) {
             if (plain) { f(i, d) += fi[d]; t(i, d) += ti[d]; }
