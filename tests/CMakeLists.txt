@@ -13,7 +13,7 @@ function(tumbler_add_test src)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE tumbler_test_main ${T_LIBS})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2\\;OMP_PROC_BIND=false\\;OMP_WAIT_POLICY=passive\\;TUMBLER_SOURCE_DIR=${CMAKE_SOURCE_DIR}\\;TUMBLER_BINARY_DIR=${CMAKE_BINARY_DIR}")
+    PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2\\;OMP_PROC_BIND=false\\;TUMBLER_SOURCE_DIR=${CMAKE_SOURCE_DIR}\\;TUMBLER_BINARY_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 
 # tests/<layer>/test_*.cpp link only the layer they test (and what it depends on).
@@ -36,3 +36,7 @@ foreach(layer core shapes kernels physics io analysis apps)
     endif()
   endforeach()
 endforeach()
+
+# After every discovered test: OpenMP tests take both processors (see processors.cmake.in).
+configure_file(processors.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/processors.cmake @ONLY)
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/processors.cmake)
