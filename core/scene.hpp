@@ -110,7 +110,11 @@ struct NumericsSpec {
   int newton_max_iterations = 16;
   CurvatureRule curvature = CurvatureRule::Mean;
   bool sort_particles = true;       // reorder by cell at list rebuilds
+  // Stability guard (docs/physics.md, "Stability guard"): checked after every step.
+  bool guard = true;
   double guard_max_overlap = 0.2;   // fraction of the smaller radius that stops the run
+  double guard_speed_factor = 10;   // a speed beyond this many reference speeds stops the run
+  std::int64_t guard_every = 200;   // steps between the last-good states the run keeps
 };
 
 struct Scene {

@@ -384,6 +384,9 @@ const std::vector<BadCase> kBadCases = {
      "[numerics]\nnewton_tolerance = 0 #!\n",
      {"numerics.newton_tolerance", "(0, 1)"}},
     {"guard_overlap_zero", "extra", "[numerics]\nguard_max_overlap = 0 #!\n", {"numerics.guard_max_overlap", "(0, 1]"}},
+    {"guard_speed_factor_small", "extra", "[numerics]\nguard_speed_factor = 0.5 #!\n", {"numerics.guard_speed_factor", "[1, 1000000]"}},
+    {"guard_every_zero", "extra", "[numerics]\nguard_every = 0 #!\n", {"numerics.guard_every", "[1, 1000000]"}},
+    {"guard_not_boolean", "extra", "[numerics]\nguard = 1 #!\n", {"numerics.guard", "boolean"}},
     {"skin_negative", "extra", "[numerics]\nskin = -1e-3 #!\n", {"numerics.skin", ">= 0"}},
 };
 
@@ -474,6 +477,9 @@ TEST(SceneReader, MinimalSceneGetsDocumentedDefaults) {
   EXPECT_EQ(sc.numerics.curvature, tumbler::CurvatureRule::Mean);
   EXPECT_TRUE(sc.numerics.sort_particles);
   EXPECT_EQ(sc.numerics.guard_max_overlap, d.numerics.guard_max_overlap);
+  EXPECT_TRUE(sc.numerics.guard);
+  EXPECT_EQ(sc.numerics.guard_speed_factor, d.numerics.guard_speed_factor);
+  EXPECT_EQ(sc.numerics.guard_every, d.numerics.guard_every);
 }
 
 TEST(SceneReader, BaseSceneParses) {
