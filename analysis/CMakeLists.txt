@@ -7,8 +7,8 @@ else()
   target_link_libraries(tumbler_analysis INTERFACE tumbler_io Eigen3::Eigen)
 endif()
 
-# toml++ does not compile through nvcc (cudafe++ breaks its generic lambdas). analyze.cpp uses no Kokkos,
-# so with a CUDA Kokkos, nvcc_wrapper hands it to the host compiler alone.
+# toml++ does not compile through nvcc (cudafe++ breaks its generic lambdas). These files use no Kokkos,
+# so with a CUDA Kokkos, nvcc_wrapper hands them to the host compiler alone.
 if(Kokkos_CXX_COMPILER_ID STREQUAL "NVIDIA")
-  set_source_files_properties(analyze.cpp PROPERTIES COMPILE_OPTIONS --host-only)
+  set_source_files_properties(analyze.cpp compare_runs.cpp frame_measures.cpp PROPERTIES COMPILE_OPTIONS --host-only)
 endif()

@@ -1,7 +1,6 @@
 #include "analysis/analyze.hpp"
 
 #include <fmt/core.h>
-#include <toml++/toml.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +12,7 @@
 
 #include "analysis/axial_segregation.hpp"
 #include "analysis/cross_section_snapshot.hpp"
+#include "analysis/frame_measures.hpp"
 #include "analysis/plotting.hpp"
 #include "analysis/results_file.hpp"
 #include "analysis/space_time_map.hpp"
@@ -27,26 +27,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// [simulation] gravity of the scene text stored in the trajectory, if it parses.
-std::optional<Vec3d> gravity_from_scene(const std::string& text) {
-  if (text.empty()) return std::nullopt;
-  try {
-    const toml::table t = toml::parse(text);
-    const toml::array* g = t.at_path("simulation.gravity").as_array();
-    if (!g || g->size() != 3) return std::nullopt;
-    Vec3d v{};
-    for (std::size_t i = 0; i < 3; ++i) {
-      const auto x = (*g)[i].value<double>();
-      if (!x) return std::nullopt;
-      v[i] = *x;
-    }
-    if (v[0] == 0 && v[1] == 0 && v[2] == 0) return std::nullopt;
-    return v;
-  } catch (...) {
-    return std::nullopt;
-  }
-}
 
 std::string num(double v) {
   if (std::isnan(v)) return "nan";
@@ -238,21 +218,7 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
     append(ser.dist_small_area, rd.small_per_area);
     append(ser.dist_large_area, rd.large_per_area);
 
-    if (!lacey_opt) {
-      // Auto cells from the first frame: sized for ~30 particles of a bed packed at 0.6; a
-      // looser bed (fewer per occupied cell) gets coarser cells, halving up to four times.
-      double solid = 0;
-      for (std::size_t i = 0; i < sp.size(); ++i) solid += volumes[sp[i]];
-      LaceyOptions o = lacey_auto_cells(drum, pos.size(), solid);
-      for (int tries = 0; tries < 4; ++tries) {
-        const LaceyIndex trial = lacey_index(pos, sp, small, large, drum, gravity, o);
-        if (trial.cells > 0 && trial.mean_per_cell >= 2.0 * o.min_particles) break;
-        if (o.axial_cells == 1 && o.cross_cells == 1) break;
-        o.axial_cells = std::max(1, o.axial_cells / 2);
-        o.cross_cells = std::max(1, o.cross_cells / 2);
-      }
-      lacey_opt = o;
-    }
+    if (!lacey_opt) lacey_opt = lacey_cells_for_bed(pos, sp, volumes, small, large, drum, gravity);
     const LaceyIndex li = lacey_index(pos, sp, small, large, drum, gravity, *lacey_opt);
     ser.lacey.push_back(li.index);
     ser.lacey_sigma2.push_back(li.sigma2);
