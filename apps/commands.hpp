@@ -14,15 +14,26 @@ struct RunOptions {
   double stop_after = -1;   // wall seconds; checkpoint and stop (testing, batch queues)
 };
 
+struct CompareOptions {
+  std::string run_a, run_b;
+  std::string out;  // "" = run_b
+  double sigmas = 3;
+  double divergence_threshold = 1e-3;
+  bool allow_different_scenes = false;
+  int axial_bins = 100;
+};
+
 int cmd_info();
 int cmd_run(const RunOptions& o);
 int cmd_check(const std::string& scene, const std::string& backend, int sample_steps);
 int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride);
+int cmd_compare(const CompareOptions& o);
 
 // Exit codes.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitError = 1;      // bad input, I/O failure
 inline constexpr int kExitUnstable = 3;   // the guard stopped an unstable run
+inline constexpr int kExitDiffer = 4;     // tumbler compare: a statistical check disagrees
 inline constexpr int kExitInterrupted = 130;
 
 }  // namespace tumbler::app

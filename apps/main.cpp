@@ -1,4 +1,4 @@
-// The tumbler command line: run, check, analyze, info.
+// The tumbler command line: run, check, analyze, compare, info.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
@@ -45,13 +45,25 @@ int main(int argc, char** argv) {
   analyze->add_option("--stride", stride, "analyse every k-th frame")->check(CLI::PositiveNumber);
   analyze->add_flag("--no-plots", no_plots, "write the numbers only");
 
+  tumbler::app::CompareOptions co;
+  auto* compare = app.add_subcommand("compare", "How two runs of one scene differ: early divergence, late statistics (exit 4 if they disagree)");
+  compare->add_option("run_a", co.run_a, "first run directory (trajectory.h5)")->required();
+  compare->add_option("run_b", co.run_b, "second run directory (trajectory.h5)")->required();
+  compare->add_option("--out,-o", co.out, "where compare.json and compare_frames.csv go (default: RUN_B)");
+  compare->add_option("--sigmas", co.sigmas, "k of the tolerance k sqrt(s_A^2/n_A + s_B^2/n_B) + floor")->check(CLI::PositiveNumber);
+  compare->add_option("--divergence-threshold", co.divergence_threshold,
+                      "max position difference, in smallest radii, that marks the runs as diverged")->check(CLI::PositiveNumber);
+  compare->add_option("--axial-bins", co.axial_bins, "axial bins of the segregation ratio")->check(CLI::PositiveNumber);
+  compare->add_flag("--allow-different-scenes", co.allow_different_scenes,
+                    "compare the statistics of runs of different scenes (e.g. two frictions)");
+
   auto* info = app.add_subcommand("info", "Print the version, Kokkos version, backends, threads and precisions");
   info->add_option("--threads,-t", threads, threads_help);
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
-    if (cmd != "run" && cmd != "check" && cmd != "analyze" && cmd != "info") {
-      fmt::print(stderr, "tumbler: error: unknown command '{}' (valid: run, check, analyze, info; see tumbler --help)\n", cmd);
+    if (cmd != "run" && cmd != "check" && cmd != "analyze" && cmd != "compare" && cmd != "info") {
+      fmt::print(stderr, "tumbler: error: unknown command '{}' (valid: run, check, analyze, compare, info; see tumbler --help)\n", cmd);
       return tumbler::app::kExitError;
     }
   }
@@ -63,6 +75,7 @@ int main(int argc, char** argv) {
     else if (*run) rc = tumbler::app::cmd_run(ro);
     else if (*check) rc = tumbler::app::cmd_check(check_scene, check_backend, sample);
     else if (*analyze) rc = tumbler::app::cmd_analyze(adir, bins, !no_plots, stride);
+    else if (*compare) rc = tumbler::app::cmd_compare(co);
   } catch (const tumbler::Error& e) {
     fmt::print(stderr, "tumbler: error: {}\n", e.what());
     rc = tumbler::app::kExitError;
