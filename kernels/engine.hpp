@@ -19,6 +19,9 @@ class Engine {
   virtual ~Engine() = default;
   virtual void setup() = 0;
   virtual void advance(std::int64_t steps) = 0;
+  // Stops after the step at which the stability guard trips (report().guard); returns the
+  // steps taken.
+  virtual std::int64_t advance_guarded(std::int64_t steps) = 0;
   virtual double time() const = 0;
   virtual std::int64_t step() const = 0;
   virtual double drum_angle() const = 0;

@@ -35,12 +35,39 @@ struct ModelTables {
 };
 ModelTables build_model_tables(const Scene& scene);
 
+// The speed no particle can reach in a sound run, before the guard's factor: the free fall
+// across the vertical extent H of the drum, the insertion region and the finite planes, plus
+// the drum's wall speed and the insertion speed, sqrt(2 g H) + omega R + |v_insert|. Without a
+// drum (an open scene, where a particle may fall further) the free fall since the start, g t,
+// replaces sqrt(2 g H) once it is larger. 0 when nothing sets a speed scale (no gravity, no
+// drum, no insertion velocity): the speed check is then off.
+double guard_reference_speed(const Scene& scene, double time);
+
+// The stability guard's finding: the first step after which a particle's velocity was
+// non-finite, an overlap exceeded numerics.guard_max_overlap, or a particle moved faster than
+// numerics.guard_speed_factor reference speeds (guard_reference_speed). Latched: later steps
+// leave it as it is until restore().
+enum class GuardTrip { None, NonFinite, Speed, Overlap, WallOverlap };
+struct GuardReport {
+  GuardTrip trip = GuardTrip::None;
+  std::int64_t step = -1;      // the step after which it was seen
+  double time = 0;
+  int nonfinite = 0;           // particles with a non-finite velocity
+  double max_speed = 0;        // fastest particle (m/s)
+  double speed_limit = 0;      // guard_speed_factor x the reference speed at that time (m/s)
+  double overlap_ratio = 0;    // deepest particle-particle overlap / smaller bounding radius
+  double wall_overlap_ratio = 0;  // deepest wall overlap / bounding radius
+  std::vector<std::int64_t> particle_ids;  // the worst particle first, then up to 7 more offenders
+};
+
 struct StepReport {
   int contacts = 0;            // particle–particle contacts
   int wall_contacts = 0;
-  double max_overlap_ratio = 0;
-  std::int64_t worst_particle_id = -1;
+  double max_overlap_ratio = 0;       // particle–particle, fraction of the smaller bounding radius
+  double max_wall_overlap_ratio = 0;  // particle–wall, fraction of the bounding radius
+  double max_speed = 0;        // m/s
   int nonfinite = 0;           // particles with non-finite velocity after the step
+  GuardReport guard;
   std::int64_t rebuilds = 0;   // neighbour-list builds so far
   std::int64_t neighbor_pairs = 0;
   // Superquadric narrow phase, summed over the run (0 in sphere-only scenes).
@@ -68,6 +95,13 @@ class Simulation {
   void setup();
   void step();
   void advance(std::int64_t steps) { for (std::int64_t s = 0; s < steps; ++s) step(); }
+  // As advance(), but stops after the step at which the stability guard trips (report().guard);
+  // returns the steps taken.
+  std::int64_t advance_guarded(std::int64_t steps) {
+    std::int64_t s = 0;
+    while (s < steps && report_.guard.trip == GuardTrip::None) { step(); ++s; }
+    return s;
+  }
 
   double time() const { return time_; }
   std::int64_t step_index() const { return step_; }
@@ -101,6 +135,7 @@ class Simulation {
   void rebuild();
   void compute_forces(bool kick);
   void initial_integrate();
+  void check_guard();
 
  private:
   void insert_batch();
@@ -132,6 +167,8 @@ class Simulation {
   SplitMix64 rng_{0};
   bool force_rebuild_ = true;
   StepReport report_;
+  // This step's worst particles (indices in the current order), for the guard.
+  int worst_pair_index_ = -1, worst_wall_index_ = -1, fastest_index_ = -1, nonfinite_index_ = -1;
   long long newton_totals_[4] = {0, 0, 0, 0};  // solves, iterations, fallbacks, unconverged
   SqContactOptions<Real> sq_options_;
   std::int64_t fallbacks_before_ = 0;  // restored from a checkpoint

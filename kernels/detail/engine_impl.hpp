@@ -20,6 +20,7 @@ class EngineImpl final : public Engine {
   EngineImpl(const Scene& s, std::string backend) : sim_(s), backend_(std::move(backend)) {}
   void setup() override { sim_.setup(); }
   void advance(std::int64_t n) override { sim_.advance(n); }
+  std::int64_t advance_guarded(std::int64_t n) override { return sim_.advance_guarded(n); }
   double time() const override { return sim_.time(); }
   std::int64_t step() const override { return sim_.step_index(); }
   double drum_angle() const override { return sim_.drum_angle(); }

@@ -11,7 +11,45 @@ namespace tumbler {
 namespace detail {
 template <class Real>
 inline Vec3<Real> to_vec(const Vec3d& a) { return {Real(a[0]), Real(a[1]), Real(a[2])}; }
+
+// Per-particle results of the walls-and-kick pass: wall contacts and what the stability guard
+// reads (non-finite velocities, the fastest particle, the deepest wall overlap).
+template <class Real>
+struct KickStats {
+  int wall_contacts = 0, nonfinite = 0;
+  int first_nonfinite = -1, fastest = -1, worst_wall = -1;  // particle indices
+  Real speed2 = 0, wall_ratio = 0;
+  KOKKOS_INLINE_FUNCTION void wall(Real ratio, int i) {
+    wall_contacts += 1;
+    if (ratio > wall_ratio) { wall_ratio = ratio; worst_wall = i; }
+  }
+  KOKKOS_INLINE_FUNCTION KickStats& operator+=(const KickStats& o) {
+    wall_contacts += o.wall_contacts;
+    nonfinite += o.nonfinite;
+    if (o.first_nonfinite >= 0 && (first_nonfinite < 0 || o.first_nonfinite < first_nonfinite)) first_nonfinite = o.first_nonfinite;
+    if (o.speed2 > speed2) { speed2 = o.speed2; fastest = o.fastest; }
+    if (o.wall_ratio > wall_ratio) { wall_ratio = o.wall_ratio; worst_wall = o.worst_wall; }
+    return *this;
+  }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile KickStats& o) volatile {
+    wall_contacts += o.wall_contacts;
+    nonfinite += o.nonfinite;
+    if (o.first_nonfinite >= 0 && (first_nonfinite < 0 || o.first_nonfinite < first_nonfinite)) first_nonfinite = o.first_nonfinite;
+    if (o.speed2 > speed2) { speed2 = o.speed2; fastest = o.fastest; }
+    if (o.wall_ratio > wall_ratio) { wall_ratio = o.wall_ratio; worst_wall = o.worst_wall; }
+  }
+};
 }  // namespace detail
+}  // namespace tumbler
+
+namespace Kokkos {
+template <class Real>
+struct reduction_identity<tumbler::detail::KickStats<Real>> {
+  KOKKOS_FORCEINLINE_FUNCTION static tumbler::detail::KickStats<Real> sum() { return {}; }
+};
+}  // namespace Kokkos
+
+namespace tumbler {
 
 template <class Real, class Exec, bool HasSQ>
 Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
@@ -363,11 +401,10 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
   const Real omega_d = Real(drum_omega_now_);
   const Vec3<Real> g = gravity_;
   const Real dt = dt_, half = Real(0.5) * dt_;
-  struct Out { int wall_contacts; int nonfinite; };
-  int wall_contacts = 0, nonfinite = 0;
+  detail::KickStats<Real> ks;
   Kokkos::parallel_reduce(
       "tumbler::walls_and_kick", Kokkos::RangePolicy<Exec>(0, n),
-      KOKKOS_LAMBDA(int i, int& wc, int& nf) {
+      KOKKOS_LAMBDA(int i, detail::KickStats<Real>& st) {
         const SpeciesParams<Real>& s = sp(species(i));
         const Vec3<Real> xi = load3<Real>(x, i), vi = load3<Real>(v, i), wi = load3<Real>(w, i);
         Vec3<Real> fi = load3<Real>(f, i) + s.mass * g;
@@ -379,7 +416,7 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
           Vec3<Real> h{wh(i, 3 * slot), wh(i, 3 * slot + 1), wh(i, 3 * slot + 2)};
           const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, wall_w, r_eff, s.mass, pp(s.material, material), h, dt);
           wh(i, 3 * slot) = h.x; wh(i, 3 * slot + 1) = h.y; wh(i, 3 * slot + 2) = h.z;
-          if (r.touching) { fi += r.force_i; ti += r.torque_i; wc += 1; }
+          if (r.touching) { fi += r.force_i; ti += r.torque_i; st.wall(touch.overlap / s.radius, i); }
         };
         auto plane_touch = [&](const PlaneWall<Real>& pw) {
           if constexpr (HasSQ) { if (sq) return superquadric_plane_touch(s, xi, qi, pw, r_eff); }
@@ -417,21 +454,74 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
           }
           store3(v, i, vn);
           store3(w, i, wn);
-          if (!(kmath::isfinite(vn.x) && kmath::isfinite(vn.y) && kmath::isfinite(vn.z))) nf += 1;
+          const Real v2 = norm2(vn);
+          if (v2 > st.speed2) { st.speed2 = v2; st.fastest = i; }
+          if (!kmath::isfinite(vn.x + vn.y + vn.z + wn.x + wn.y + wn.z)) {
+            st.nonfinite += 1;
+            if (st.first_nonfinite < 0 || i < st.first_nonfinite) st.first_nonfinite = i;
+          }
         }
       },
-      wall_contacts, nonfinite);
+      ks);
   report_.contacts = cs.contacts;
-  report_.wall_contacts = wall_contacts;
-  report_.nonfinite = nonfinite;
+  report_.wall_contacts = ks.wall_contacts;
+  report_.nonfinite = ks.nonfinite;
   report_.max_overlap_ratio = double(cs.max_overlap_ratio);
-  report_.worst_particle_id = -1;
-  if (cs.worst_pair_first >= 0) {
-    auto hid = Kokkos::subview(p_.id, cs.worst_pair_first);
-    std::int64_t idv = 0;
-    Kokkos::deep_copy(idv, hid);
-    report_.worst_particle_id = idv;
+  report_.max_wall_overlap_ratio = double(ks.wall_ratio);
+  report_.max_speed = std::sqrt(double(ks.speed2));
+  worst_pair_index_ = cs.worst_pair_first;
+  worst_wall_index_ = ks.worst_wall;
+  fastest_index_ = ks.fastest;
+  nonfinite_index_ = ks.first_nonfinite;
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::check_guard() {
+  GuardReport& g = report_.guard;
+  if (!scene_.numerics.guard || g.trip != GuardTrip::None) return;
+  // Host-side comparisons of what this step's reductions already brought back: no extra kernel
+  // unless the guard trips.
+  const double limit = scene_.numerics.guard_speed_factor * guard_reference_speed(scene_, time_);
+  const double max_overlap = scene_.numerics.guard_max_overlap;
+  GuardTrip trip = GuardTrip::None;
+  int worst = -1;
+  if (report_.nonfinite > 0) { trip = GuardTrip::NonFinite; worst = nonfinite_index_; }
+  else if (limit > 0 && report_.max_speed > limit) { trip = GuardTrip::Speed; worst = fastest_index_; }
+  else if (report_.max_overlap_ratio > max_overlap) { trip = GuardTrip::Overlap; worst = worst_pair_index_; }
+  else if (report_.max_wall_overlap_ratio > max_overlap) { trip = GuardTrip::WallOverlap; worst = worst_wall_index_; }
+  if (trip == GuardTrip::None) return;
+  g.trip = trip;
+  g.step = step_;
+  g.time = time_;
+  g.nonfinite = report_.nonfinite;
+  g.max_speed = report_.max_speed;
+  g.speed_limit = limit;
+  g.overlap_ratio = report_.max_overlap_ratio;
+  g.wall_overlap_ratio = report_.max_wall_overlap_ratio;
+  // Offenders: the worst particle, then up to 7 more with a non-finite or too-large velocity.
+  constexpr int kMore = 7;
+  const int n = int(p_.size);
+  Kokkos::View<int*, mem> found("tumbler::guard_offenders", kMore + 1);
+  if (trip == GuardTrip::NonFinite || trip == GuardTrip::Speed) {
+    auto v = p_.v; auto w = p_.omega;
+    const Real lim2 = trip == GuardTrip::Speed ? Real(limit * limit) : Real(-1);
+    Kokkos::parallel_for("tumbler::guard_offenders", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+      const Vec3<Real> vi = load3<Real>(v, i), wi = load3<Real>(w, i);
+      const bool bad = !kmath::isfinite(vi.x + vi.y + vi.z + wi.x + wi.y + wi.z) || (lim2 > Real(0) && norm2(vi) > lim2);
+      if (bad && i != worst) {
+        const int k = Kokkos::atomic_fetch_add(&found(0), 1);
+        if (k < kMore) found(1 + k) = i;
+      }
+    });
   }
+  auto hf = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), found);
+  auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.id);
+  g.particle_ids.clear();
+  if (worst >= 0 && worst < n) g.particle_ids.push_back(hid(worst));
+  std::vector<std::int64_t> more;
+  for (int k = 0; k < std::min(hf(0), kMore); ++k) more.push_back(hid(hf(1 + k)));
+  std::sort(more.begin(), more.end());
+  g.particle_ids.insert(g.particle_ids.end(), more.begin(), more.end());
 }
 
 template <class Real, class Exec, bool HasSQ>
@@ -480,6 +570,7 @@ void Simulation<Real, Exec, HasSQ>::step() {
   if (force_rebuild_) rebuild();
   compute_forces(true);
   ++step_;
+  check_guard();
 }
 
 template <class Real, class Exec, bool HasSQ>
@@ -594,6 +685,7 @@ void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
   rng_.state = s.rng_state;
   fallbacks_before_ = s.newton_fallbacks;
   for (auto& c : newton_totals_) c = 0;
+  report_.guard = GuardReport{};
   report_.newton_fallbacks = s.newton_fallbacks;
   ensure_capacity(std::max<std::size_t>(n, 16));
   p_.size = n;
@@ -636,7 +728,7 @@ void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
     for (int k = off(i); k < off(i + 1); ++k) {
       auto it = lookup.find({id(i), hp(k)});
       if (it == lookup.end()) continue;
-      for (int c = 0; c < kHistoryWidth; ++c) hv(k, c) = Real(s.history.values[it->second * width + c]);
+      for (int c = 0; c < kHistoryWidth; ++c) hv(k, c) = c < width ? Real(s.history.values[it->second * width + c]) : Real(0);
     }
     for (int wl = 0; wl < nwalls_; ++wl) {
       auto it = lookup.find({id(i), std::int64_t(-1 - wl)});
