@@ -553,6 +553,8 @@ void read_drum(const Section& wall, Scene& sc) {
     d.angular_velocity = s.req_real("rpm", any_real(), "turns per minute") * 2 * kPi / 60;
   else
     d.angular_velocity = s.req_real("angular_velocity", any_real(), "rad/s");
+  // A finite period or rpm can still give an infinite rate (period = 5e-324, rpm = 1e308).
+  s.require(std::isfinite(d.angular_velocity), given[0], "gives an angular velocity too large to represent", valid);
   d.start_time = s.real("start_time", d.start_time, ge(0), "s");
 }
 
@@ -676,7 +678,10 @@ void check_consistency(const Context& ctx, const toml::table& root, Scene& sc) {
   const auto ins_line = line_of(ins_t);
   const bool by_fraction = sc.species[0].mass_fraction >= 0;
   std::int64_t total = 0;
-  for (const auto& sp : sc.species) total += std::max<std::int64_t>(sp.count, 0);
+  for (const auto& sp : sc.species)  // saturating: counts near INT64_MAX must not wrap the total
+    total = sp.count > 0 && sp.count > std::numeric_limits<std::int64_t>::max() - total
+                ? std::numeric_limits<std::int64_t>::max()
+                : total + std::max<std::int64_t>(sp.count, 0);
   if (by_fraction) {
     double sum = 0;
     std::vector<std::string> parts;

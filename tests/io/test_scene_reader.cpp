@@ -329,6 +329,15 @@ const std::vector<BadCase> kBadCases = {
      "walls",
      "[wall.drum]\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nperiod = -2 #!\n",
      {"wall.drum.period", "> 0"}},
+    // Caught by the scene fuzz target's checks: a finite period or rpm whose angular velocity is infinite.
+    {"drum_period_underflows",
+     "walls",
+     "[wall.drum]\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nperiod = 5e-324 #!\n",
+     {"wall.drum.period", "too large to represent", "exactly one of period"}},
+    {"drum_rpm_overflows",
+     "walls",
+     "[wall.drum]\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nrpm = 1e308 #!\n",
+     {"wall.drum.rpm", "too large to represent"}},
     {"drum_axis_zero",
      "walls",
      "[wall.drum]\naxis = [0, 0, 0] #!\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nperiod = 2\n",
@@ -432,6 +441,20 @@ INSTANTIATE_TEST_SUITE_P(Table, BadScene, ::testing::ValuesIn(kBadCases),
                          [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.label); });
 
 TEST(SceneReader, HasAtLeastThirtyBadCases) { EXPECT_GE(kBadCases.size(), 30u); }
+
+// Caught by the scene fuzz target (UBSan): the particle total of count species overflowed int64 and wrapped
+// negative, so huge counts slipped past the missing-[insertion] check.
+TEST(SceneReader, HugeCountsWithoutInsertionAreRejected) {
+  const std::string species =
+      "[[species]]\nname = \"a\"\nradius = 0.002\nmaterial = \"glass\"\ncount = 9223372036854775807\n\n"
+      "[[species]]\nname = \"b\"\nradius = 0.004\nmaterial = \"glass\"\ncount = 9223372036854775807\n";
+  try {
+    parse_scene(make_scene({{"species", species}, {"insertion", ""}}), kFile);
+    FAIL() << "no error for counts without an [insertion] table";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no [insertion] table"), std::string::npos) << e.what();
+  }
+}
 
 // --- good inputs
 
