@@ -83,6 +83,12 @@ std::string read_string_attr(hid_t loc, const char* name, const std::string& fil
   Handle a(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
   Handle t(H5Aget_type(a.get()), H5Tclose);
   if (H5Tget_class(t.get()) != H5T_STRING) throw Error(w, "is not a string");
+  {
+    // The reads below have room for one string: an array of them would overrun it.
+    Handle s(H5Aget_space(a.get()), H5Sclose);
+    const hssize_t count = H5Sget_simple_extent_npoints(s.get());
+    if (count != 1) throw Error(w, "has " + std::to_string(count) + " elements", "one string");
+  }
   if (H5Tis_variable_str(t.get()) > 0) {
     Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mem.get(), H5T_VARIABLE);

@@ -165,6 +165,40 @@ TEST_F(TrajectoryReader, MissingSpeciesDatasetGroupOrCount) {
   expect_error([&] { io::open_trajectory(file("c.h5")); }, {file("c.h5"), "/frames attribute count", "missing"});
 }
 
+// Caught by the trajectory fuzz target (ASan): a string attribute holding several strings was
+// read into room for one, overrunning the stack (variable-length) or heap (fixed-length) buffer.
+TEST_F(TrajectoryReader, StringAttributeWithSeveralStringsIsAnError) {
+  for (const bool fixed : {false, true}) {
+    auto t = two_frames();
+    t.fixed_length_strings = fixed;
+    const std::string path = file(fixed ? "fixed.h5" : "vlen.h5");
+    synth::write_synthetic_trajectory(path, t);
+    {
+      const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+      ASSERT_GE(f, 0);
+      const hid_t m = H5Gopen2(f, "metadata", H5P_DEFAULT);
+      H5Adelete(m, "backend");
+      const hid_t type = H5Tcopy(H5T_C_S1);
+      H5Tset_size(type, fixed ? 8 : H5T_VARIABLE);
+      const hsize_t n = 3;
+      const hid_t space = H5Screate_simple(1, &n, nullptr);
+      const hid_t a = H5Acreate2(m, "backend", type, space, H5P_DEFAULT, H5P_DEFAULT);
+      const char* v[3] = {"serial", "openmp", "cuda"};
+      const char fx[3][8] = {"serial", "openmp", "cuda"};
+      if (fixed)
+        H5Awrite(a, type, fx);
+      else
+        H5Awrite(a, type, v);
+      H5Aclose(a);
+      H5Sclose(space);
+      H5Tclose(type);
+      H5Gclose(m);
+      H5Fclose(f);
+    }
+    expect_error([&] { io::open_trajectory(path); }, {path, "/metadata attribute backend", "3 elements", "one string"});
+  }
+}
+
 // The real writer (io/trajectory_writer) and this reader follow docs/output.md independently:
 // what one writes the other reads back bit-exactly.
 TEST_F(TrajectoryReader, ReadsWhatTheTrajectoryWriterWrites) {
