@@ -85,6 +85,72 @@ std::string human_time(double s) {
   return fmt::format("{:.1f} h", s / 3600);
 }
 
+std::string id_list(const std::vector<std::int64_t>& ids) {
+  if (ids.empty()) return "particle id unknown";
+  std::string s = fmt::format("particle id{} {}", ids.size() > 1 ? "s" : "", ids[0]);
+  if (ids.size() > 1) s += " (worst)";
+  for (std::size_t k = 1; k < ids.size(); ++k) s += fmt::format(", {}", ids[k]);
+  return s;
+}
+
+// The guard tripped: say what, where, why and what to do; write the last good state.
+void report_unstable(Log& log, const Scene& scene, const std::string& scene_path, const std::string& out, const GuardReport& g,
+                     const TimeScales& ts, const RunState& last_good, const std::string& last_good_path) {
+  const double dt = scene.simulation.dt;
+  const double lim = scene.numerics.guard_max_overlap;
+  std::string what;
+  switch (g.trip) {
+    case GuardTrip::NonFinite: what = fmt::format("{} particle{} non-finite velocities", g.nonfinite, g.nonfinite > 1 ? "s have" : " has"); break;
+    case GuardTrip::Speed:
+      what = fmt::format("a particle moves at {:.3g} m/s, more than {:g} times the {:.3g} m/s that free fall across the scene, "
+                         "the drum's wall speed and the insertion speed can give (numerics.guard_speed_factor): the energy is blowing up",
+                         g.max_speed, scene.numerics.guard_speed_factor, g.speed_limit / scene.numerics.guard_speed_factor);
+      break;
+    case GuardTrip::Overlap:
+      what = fmt::format("an overlap of {:.1f}% of the smaller radius (limit {:.0f}%)", 100 * g.overlap_ratio, 100 * lim);
+      break;
+    default:
+      what = fmt::format("a wall overlap of {:.1f}% of the particle's radius (limit {:.0f}%)", 100 * g.wall_overlap_ratio, 100 * lim);
+      break;
+  }
+  const bool dt_small = dt <= 0.2 * ts.rayleigh && dt <= ts.hertz / 20;
+  const bool overlap = g.trip == GuardTrip::Overlap || g.trip == GuardTrip::WallOverlap;
+  std::string cause, remedy;
+  if (!dt_small) {
+    cause = fmt::format("the time step {:g} s is too large for the contact stiffness ({:.2f} of the Rayleigh time {:.3g} s, {:.2g} of "
+                        "the Hertz contact time {:.3g} s){}",
+                        dt, dt / ts.rayleigh, ts.rayleigh, dt / ts.hertz, ts.hertz, overlap ? "" : ": explicit integration gains energy");
+    remedy = fmt::format("use dt <= {:.3g} s (the smaller of 0.2 T_R and t_c / 20) or a softer youngs_modulus",
+                         std::min(0.2 * ts.rayleigh, ts.hertz / 20));
+  } else if (overlap) {
+    cause = fmt::format("the particles are too soft for their impact speed (the time step is fine: {:.2f} T_R); the Hertz overlap "
+                        "grows as v^0.8 / E^0.4",
+                        dt / ts.rayleigh);
+    remedy = "use a stiffer youngs_modulus (with the smaller dt that tumbler check suggests), lower insertion heights or velocities, "
+             "or allow more with numerics.guard_max_overlap";
+  } else {
+    cause = fmt::format("the time step is fine ({:.2f} T_R), so particles were likely inserted overlapping or a contact went wrong",
+                        dt / ts.rayleigh);
+    remedy = fmt::format("check the insertion region and speed; if the speed is physical, raise numerics.guard_speed_factor; a smaller "
+                         "dt (e.g. {:.3g} s) shows whether the step is to blame",
+                         0.5 * dt);
+  }
+  std::string saved;
+  try {
+    io::write_checkpoint(last_good_path, last_good);
+    saved = fmt::format("the last good state, step {} (t = {:g} s), is in {} (checkpoint.h5 is left as it was).\n"
+                        "  Replay from it with: tumbler run {} --out {} --resume {}\n"
+                        "  (resume needs the unchanged scene; after changing dt, start afresh)",
+                        last_good.step, last_good.time, last_good_path, scene_path, out, last_good_path);
+  } catch (const std::exception& e) {
+    saved = fmt::format("writing the last good state (step {}) to {} failed: {}", last_good.step, last_good_path, e.what());
+  }
+  log.say(true,
+          "tumbler: error: the run is unstable at step {} (t = {:g} s): {}, at {}.\n"
+          "  Likely cause: {}.\n  Remedy: {}.\n  Saved: {}",
+          g.step, g.time, what, id_list(g.particle_ids), cause, remedy, saved);
+}
+
 }  // namespace
 
 int cmd_run(const RunOptions& o) {
@@ -153,56 +219,55 @@ int cmd_run(const RunOptions& o) {
   if (o.resume.empty()) log.say(!o.quiet, "started: {} particles, {} steps of {:g} s, output in {}", engine->size(), total_steps, dt, out);
   else log.say(!o.quiet, "resumed from {} at t = {:g} s (step {}), {} particles", o.resume, engine->time(), engine->step(), engine->size());
 
-  auto save = [&](const char* why) {
-    if (!scene.checkpoint.enabled) return;
+  // The state a checkpoint holds: the engine's, plus where output and checkpoints stand.
+  auto current_state = [&] {
     RunState st = engine->state();
     st.frames_written = writer ? writer->frames_written() : 0;
     st.next_frame_time = next_frame;
     st.next_checkpoint_time = next_ckpt;
+    return st;
+  };
+  // The stability guard checks every step (kernels/simulation.hpp, GuardReport); every
+  // guard_every steps the run keeps the state on the host, so that a tripped guard can write
+  // the last good state to last_good.h5 and leave checkpoint.h5 as it was.
+  const bool guard_on = scene.numerics.guard;
+  const std::int64_t guard_every = scene.numerics.guard_every;
+  const std::string last_good_path = (fs::path(out) / "last_good.h5").string();
+  RunState last_good;
+  std::int64_t last_good_step = engine->step();
+  auto keep = [&](RunState&& st) {
+    last_good = std::move(st);
+    last_good_step = last_good.step;
+  };
+  auto save = [&](const char* why) {
+    if (!scene.checkpoint.enabled) return;
+    RunState st = current_state();
     io::write_checkpoint(ckpt, st);
     log.say(false, "checkpoint ({}) at t = {:g} s, step {}: {}", why, engine->time(), engine->step(), ckpt);
+    if (guard_on) keep(std::move(st));
   };
+  if (guard_on) keep(current_state());
 
   const auto t0 = clock::now();
   auto last_ckpt_wall = t0, last_progress = t0;
   const std::int64_t step0 = engine->step();
   double particle_steps = 0;
   const bool tty = isatty(fileno(stderr)) != 0;
-  const double guard = scene.numerics.guard_max_overlap;
   const TimeScales ts = time_scales(scene, engine->tables());
 
   while (engine->step() < total_steps) {
-    // Advance to the next event (frame, checkpoint) in chunks short enough to react to signals.
+    // Advance to the next event (frame, checkpoint, last-good state) in chunks short enough to
+    // react to signals.
     const double next_event = std::min(next_frame, next_ckpt);
     std::int64_t to_event = std::int64_t(std::ceil((next_event - engine->time()) / dt - 1e-6));
     std::int64_t chunk = std::max<std::int64_t>(1, std::min<std::int64_t>({to_event, total_steps - engine->step(), 200}));
+    if (guard_on) chunk = std::max<std::int64_t>(1, std::min(chunk, last_good_step + guard_every - engine->step()));
     const std::size_t n_before = engine->size();
-    engine->advance(chunk);
-    particle_steps += double(chunk) * double(std::max(n_before, engine->size()));
+    const std::int64_t done = engine->advance_guarded(chunk);
+    particle_steps += double(done) * double(std::max(n_before, engine->size()));
     const StepReport& rep = engine->report();
-    if (rep.nonfinite > 0 || rep.max_overlap_ratio > guard) {
-      const std::string what = rep.nonfinite > 0 ? fmt::format("{} particles have non-finite velocities", rep.nonfinite)
-                                                 : fmt::format("an overlap of {:.1f}% of the smaller radius (limit {:.0f}%)",
-                                                               100 * rep.max_overlap_ratio, 100 * guard);
-      const bool dt_small = dt <= 0.2 * ts.rayleigh && dt <= ts.hertz / 20;
-      const std::string cause =
-          rep.nonfinite > 0 || !dt_small
-              ? fmt::format("the time step {:g} s is too large for the contact stiffness ({:.2f} of the Rayleigh time {:.3g} s, 1/{:.0f} of "
-                            "the Hertz contact time {:.3g} s), or particles were inserted overlapping",
-                            dt, dt / ts.rayleigh, ts.rayleigh, ts.hertz / dt, ts.hertz)
-              : fmt::format("the particles are too soft for their impact speed (the time step is fine: {:.2f} T_R); the Hertz overlap "
-                            "grows as v^0.8 / E^0.4",
-                            dt / ts.rayleigh);
-      const std::string remedy =
-          rep.nonfinite > 0 || !dt_small
-              ? fmt::format("use dt <= {:.3g} s (0.2 T_R) or a softer youngs_modulus", 0.2 * ts.rayleigh)
-              : std::string("use a stiffer youngs_modulus (with the smaller dt that tumbler check suggests), lower insertion "
-                            "heights or velocities, or allow more with numerics.guard_max_overlap");
-      log.say(true,
-              "tumbler: error: the run is unstable at step {} (t = {:g} s): {}, worst at particle id {}.\n"
-              "  Likely cause: {}.\n  Remedy: {}; the last good state is the checkpoint {}.",
-              engine->step(), engine->time(), what, rep.worst_particle_id, cause, remedy,
-              scene.checkpoint.enabled ? ckpt : std::string("(checkpoints are off)"));
+    if (rep.guard.trip != GuardTrip::None) {
+      report_unstable(log, scene, o.scene, out, rep.guard, ts, last_good, last_good_path);
       return kExitUnstable;
     }
     const double t = engine->time();
@@ -217,6 +282,7 @@ int cmd_run(const RunOptions& o) {
     if (ckpt_due) while (next_ckpt <= t + 0.5 * dt) next_ckpt += ckpt_every;
     if (std::chrono::duration<double>(now - last_ckpt_wall).count() >= scene.checkpoint.every_wall_seconds) ckpt_due = true;
     if (ckpt_due) { save("periodic"); last_ckpt_wall = now; }
+    if (guard_on && engine->step() >= last_good_step + guard_every) keep(current_state());
     if (o.stop_after >= 0 && wall >= o.stop_after) g_signal.store(-1);
     if (g_signal.load() != 0) {
       const int sig = g_signal.load();
