@@ -260,6 +260,10 @@ CompareResult compare_runs(const std::string& dir_a, const std::string& dir_b, c
     throw Error(!A.traj.drum() ? "RUN_A " + dir_a : "RUN_B " + dir_b, "has no /drum group (the scene has no drum)",
                 "runs of a drum scene: the statistical measures are taken in the drum's frame");
 
+  if (ma.dt != mb.dt)
+    throw Error("RUN_B " + dir_b, fmt::format("was run with dt = {} s, RUN_A with dt = {} s", mb.dt, ma.dt),
+                "runs with the same time step (frames are matched by step)");
+
   // Common frames, by step.
   std::vector<std::int64_t> steps;
   for (const auto& [step, k] : A.frame_of_step)
