@@ -110,6 +110,7 @@ struct NumericsSpec {
   int newton_max_iterations = 16;
   CurvatureRule curvature = CurvatureRule::Mean;
   bool sort_particles = true;       // reorder by cell at list rebuilds
+  bool separation_cache = true;     // superquadric pairs found apart skip the narrow phase while provably apart
   // Stability guard (docs/physics.md, "Stability guard"): checked after every step.
   bool guard = true;
   double guard_max_overlap = 0.2;   // fraction of the smaller radius that stops the run

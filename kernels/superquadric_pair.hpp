@@ -1,7 +1,16 @@
 // Pair evaluators of mixed scenes: sphere–sphere keeps its analytic fast path; any pair with a
 // superquadric goes through the Newton–Raphson narrow phase (kernels/superquadric_contact.hpp),
 // warm-started from the history, then the same Hertz–Mindlin model with R* from the curvature
-// radii at the contact point. History per entry: spring (3) + warm start (7).
+// radii at the contact point. History per entry: spring (3) + warm start (7) + separation (1).
+//
+// Separation: a superquadric pair found apart keeps a lower bound on its gap and skips the narrow
+// phase while the bodies cannot have closed it. The midway solve gives the scale t > 1 at which
+// the two bodies, scaled about their centres, touch; since each body contains the ball of its
+// smallest semi-axis r (n1, n2 >= 2), t K contains K + (t - 1) B(r), so the gap is at least
+// (t - 1)(r_A + r_B). Each step takes off how far the surfaces may have approached: the pair
+// kernel reads the half-step velocities that moved the centres from the previous evaluation
+// (x += dt v), so the relative drift is dt |v_i - v_j|, and a surface point turns by at most
+// dt |omega| I_max / I_min (|L| is conserved in the free-rotor step) times the bounding radius.
 #pragma once
 
 #include "kernels/contact_kernel.hpp"
@@ -9,7 +18,8 @@
 
 namespace tumbler {
 
-inline constexpr int kSqHistoryWidth = 10;
+inline constexpr int kSqHistoryWidth = 11;
+inline constexpr int kSqGapSlot = 10;
 
 
 template <class Real>
@@ -24,6 +34,14 @@ KOKKOS_INLINE_FUNCTION Real combine_radii(Real ra, Real rb) {
   return inv > Real(0) ? Real(1) / inv : ra;
 }
 
+// I_max / I_min: bounds |omega| over a free-rotor step by the start's |omega| (|L| is conserved).
+template <class Real>
+KOKKOS_INLINE_FUNCTION Real inertia_spread(const SpeciesParams<Real>& s) {
+  const Real hi = tmax(tmax(s.inertia[0], s.inertia[1]), s.inertia[2]);
+  const Real lo = tmin(tmin(s.inertia[0], s.inertia[1]), s.inertia[2]);
+  return lo > Real(0) ? hi / lo : Real(1);
+}
+
 template <class Real, class Exec>
 struct MixedContact {
   using mem = typename Exec::memory_space;
@@ -32,6 +50,7 @@ struct MixedContact {
   Kokkos::View<Real* [kSqHistoryWidth], mem> hist;
   SqContactOptions<Real> opt;
   bool bounding_rule;  // curvature rule "bounding": R* from the bounding radii
+  bool separation_cache;
 
   KOKKOS_INLINE_FUNCTION void reset(int k, int from) const {
     for (int c = from; c < kSqHistoryWidth; ++c) hist(k, c) = Real(0);
@@ -59,6 +78,15 @@ struct MixedContact {
       c.normal = -c.normal;  // the solver's normal points from i to j here
       const Real t = c.radius_a; c.radius_a = c.radius_b; c.radius_b = t;
     } else {
+      const Real gap = hist(k, kSqGapSlot);
+      if (gap > Real(0)) {
+        const Vec3<Real> dv = load3<Real>(sphere.v, i) - load3<Real>(sphere.v, j);
+        const Real turn_i = si.radius * norm(load3<Real>(sphere.omega, i)) * inertia_spread(si);
+        const Real turn_j = sj.radius * norm(load3<Real>(sphere.omega, j)) * inertia_spread(sj);
+        const Real left = gap - Real(1.01) * sphere.dt * (norm(dv) + turn_i + turn_j);
+        hist(k, kSqGapSlot) = left > Real(0) ? left : Real(0);
+        if (left > Real(0)) return out;  // still apart: no solve
+      }
       SqWarmStart<Real> w;
       w.point_a = Vec3<Real>{hist(k, 3), hist(k, 4), hist(k, 5)};
       w.point_b = Vec3<Real>{hist(k, 6), hist(k, 7), hist(k, 8)};
@@ -68,6 +96,11 @@ struct MixedContact {
         hist(k, 3) = c.warm.point_a.x; hist(k, 4) = c.warm.point_a.y; hist(k, 5) = c.warm.point_a.z;
         hist(k, 6) = c.warm.point_b.x; hist(k, 7) = c.warm.point_b.y; hist(k, 8) = c.warm.point_b.z;
         hist(k, 9) = c.warm.lambda;
+      }
+      if (separation_cache && c.converged && !c.contact && c.scale > Real(1)) {
+        const Real rin = tmin(tmin(si.a, si.b), si.c) + tmin(tmin(sj.a, sj.b), sj.c);
+        const Real t_low = c.scale - Real(1) - Real(10) * opt.tolerance;
+        hist(k, kSqGapSlot) = t_low > Real(0) ? Real(0.999) * t_low * rin : Real(0);
       }
     }
     // Counted through the force kernel's reduction (no shared atomics in the hot loop).

@@ -377,7 +377,8 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
   const SphereContact<Real, Exec> sc{p_.x, p_.v, p_.omega, p_.species, species_, pairs_, domain_, dt_};
   ContactStats<Real> cs;
   if constexpr (HasSQ) {
-    const MixedContact<Real, Exec> eval{sc, p_.q, hist_.values, sq_options_, scene_.numerics.curvature == CurvatureRule::Bounding};
+    const MixedContact<Real, Exec> eval{sc, p_.q, hist_.values, sq_options_, scene_.numerics.curvature == CurvatureRule::Bounding,
+                                     scene_.numerics.separation_cache};
     cs = acc_.accumulate(nl_, eval, p_.f, p_.torque);
     newton_totals_[0] += cs.newton[0];
     newton_totals_[1] += cs.newton[1];
@@ -675,7 +676,8 @@ RunState Simulation<Real, Exec, HasSQ>::state() const {
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
   const std::size_t n = s.particles.n;
-  if (s.history.width != 0 && s.history.width != kHistoryWidth)
+  // A narrower history is an earlier layout whose trailing values are caches (zero = none).
+  if (s.history.width != 0 && (s.history.width > kHistoryWidth || s.history.width < 3))
     throw Error("checkpoint", "contact history has " + std::to_string(s.history.width) + " values per contact",
                 std::to_string(kHistoryWidth) + " for this engine");
   if (s.build_positions.size() != 3 * n || s.forces.size() != 3 * n)
