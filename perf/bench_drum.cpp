@@ -1,7 +1,14 @@
 // Scene-level throughput: settle a scene (untimed), then time a number of steps and print one
 // JSON object with particle-steps per second, per backend, thread count and precision.
 //   bench_drum SCENE [--settle-steps S] [--steps N] [--backend serial|openmp|cuda] [--float]
-//              [--accumulation A] [--save CKPT | --resume CKPT]
+//              [--accumulation A] [--save CKPT | --resume CKPT [--tile K]]
+// --tile K replicates the resumed bed K times along the drum axis in a drum K times as long: a
+// settled bed of any size without settling it (scaling runs; contact springs start at zero).
+// memory_bytes_per_particle: growth of the resident set from before the engine was made to the
+// end of the timed steps, per particle (SoA arrays, neighbour list, contact history, bins).
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -13,6 +20,56 @@
 #include "io/scene_reader.hpp"
 #include "kernels/engine.hpp"
 
+namespace {
+
+double max_rss_bytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) * 1024.0;  // Linux reports KiB
+}
+
+// The bed of `s` (a settled state of `scene`) k times along the drum axis, in a drum k times as long.
+tumbler::RunState tile_state(const tumbler::RunState& s, tumbler::Scene& scene, int k) {
+  using tumbler::Error;
+  if (!scene.drum.enabled) throw Error("--tile", "the scene has no drum", "a scene with [wall.drum]");
+  const double len = scene.drum.length;
+  const auto& ax = scene.drum.axis;
+  const std::size_t n = s.particles.n;
+  tumbler::RunState t = s;
+  t.particles.allocate(n * std::size_t(k));
+  t.build_positions.assign(3 * n * std::size_t(k), 0.0);
+  t.forces.assign(3 * n * std::size_t(k), 0.0);
+  t.torques.assign(3 * n * std::size_t(k), 0.0);
+  t.history = tumbler::HostContactHistory{};
+  for (int c = 0; c < k; ++c) {
+    const double shift = (double(c) - 0.5 * double(k - 1)) * len;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t j = std::size_t(c) * n + i;
+      for (int d = 0; d < 3; ++d) {
+        const double off = shift * ax[std::size_t(d)];
+        t.particles.x(j, d) = s.particles.x(i, d) + off;
+        t.particles.v(j, d) = s.particles.v(i, d);
+        t.particles.omega(j, d) = s.particles.omega(i, d);
+        t.build_positions[3 * j + d] = s.build_positions[3 * i + d] + off;
+        t.forces[3 * j + d] = s.forces[3 * i + d];
+        t.torques[3 * j + d] = s.torques[3 * i + d];
+      }
+      for (int d = 0; d < 4; ++d) t.particles.q(j, d) = s.particles.q(i, d);
+      t.particles.species(j) = s.particles.species(i);
+      t.particles.id(j) = s.particles.id(i) + std::int64_t(c) * s.next_id;
+    }
+  }
+  t.next_id = s.next_id * k;
+  t.inserted = s.inserted * k;
+  for (auto& c : t.inserted_per_species) c *= k;
+  scene.drum.length = len * k;
+  scene.insertion.total_count = t.inserted;
+  scene.insertion.total_mass = -1;
+  return t;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: %s SCENE [--settle-steps S] [--steps N] [--backend B] [--float] [--accumulation A]\n", argv[0]);
@@ -22,6 +79,7 @@ int main(int argc, char** argv) {
   long settle = 20000, steps = 2000;
   bool use_float = false;
   std::string acc, save, resume;
+  int tile = 1;
   for (int k = 2; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&] { return k + 1 < argc ? std::string(argv[++k]) : std::string(); };
@@ -32,6 +90,7 @@ int main(int argc, char** argv) {
     else if (a == "--accumulation") acc = next();
     else if (a == "--save") save = next();      // write the settled state here
     else if (a == "--resume") resume = next();  // start from a saved settled state
+    else if (a == "--tile") tile = std::atoi(next().c_str());
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
   tumbler::initialize_kokkos(-1);
@@ -42,13 +101,20 @@ int main(int argc, char** argv) {
     if (acc == "half_atomic") s.numerics.accumulation = tumbler::Accumulation::HalfAtomic;
     else if (acc == "half_scatter") s.numerics.accumulation = tumbler::Accumulation::HalfScatter;
     else if (acc == "full") s.numerics.accumulation = tumbler::Accumulation::Full;
+    if (tile < 1 || (tile > 1 && resume.empty())) throw tumbler::Error("--tile", "K = " + std::to_string(tile), "K >= 1, with --resume");
+    tumbler::RunState start;
+    if (!resume.empty()) {
+      start = tumbler::io::read_checkpoint(resume);
+      if (tile > 1) start = tile_state(start, s, tile);
+    }
+    const double rss0 = max_rss_bytes();
     auto e = tumbler::make_engine(s, backend);
     if (resume.empty()) {
       e->setup();
       e->advance(settle);
       if (!save.empty()) tumbler::io::write_checkpoint(save, e->state());
     } else {
-      e->restore(tumbler::io::read_checkpoint(resume));
+      e->restore(start);
     }
     const auto rb = e->report().rebuilds;
     const auto t0 = std::chrono::steady_clock::now();
@@ -61,11 +127,11 @@ int main(int argc, char** argv) {
         "{\"scene\": \"%s\", \"particles\": %zu, \"backend\": \"%s\", \"threads\": %d, \"precision\": \"%s\", "
         "\"accumulation\": \"%s\", \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"contacts\": %d, "
         "\"wall_contacts\": %d, \"rebuilds\": %lld, \"neighbor_pairs\": %lld, \"newton_solves\": %lld, \"newton_iterations\": %lld, "
-        "\"newton_fallbacks\": %lld}\n",
+        "\"newton_fallbacks\": %lld, \"memory_bytes_per_particle\": %.0f}\n",
         scene_path.c_str(), e->size(), e->backend().c_str(), Kokkos::DefaultHostExecutionSpace().concurrency(),
         e->precision().c_str(), e->accumulation().c_str(), steps, wall, rate, r.contacts, r.wall_contacts,
         (long long)(r.rebuilds - rb), (long long)r.neighbor_pairs, (long long)r.newton_solves, (long long)r.newton_iterations,
-        (long long)r.newton_fallbacks);
+        (long long)r.newton_fallbacks, (max_rss_bytes() - rss0) / double(std::max<std::size_t>(e->size(), 1)));
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "bench_drum: error: %s\n", ex.what());
     rc = 1;
