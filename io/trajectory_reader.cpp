@@ -126,6 +126,16 @@ Handle open_dataset(hid_t loc, const std::string& name, hsize_t rows_expected, h
   if (check_rows && dims[0] != rows_expected)
     throw Error(w, "has " + std::to_string(dims[0]) + " rows",
                 std::to_string(rows_expected) + " rows (as the other datasets)");
+  // The declared shape must be backed by data in the file: a few bytes of header can declare
+  // 2^40 rows (a chunked dataset never written), which must not become an allocation.
+  Handle t(H5Dget_type(d.get()), H5Tclose);
+  const hsize_t elem = H5Tis_variable_str(t.get()) > 0 ? 1 : H5Tget_size(t.get());
+  hsize_t need = 0;
+  if (__builtin_mul_overflow(dims[0], cols == 0 ? 1 : cols, &need) || __builtin_mul_overflow(need, elem, &need) ||
+      H5Dget_storage_size(d.get()) < need)
+    throw Error(w, "holds " + std::to_string(H5Dget_storage_size(d.get())) + " bytes of data, fewer than its " +
+                       std::to_string(dims[0]) + " rows need (truncated or corrupt)",
+                "a complete dataset as tumbler run writes it");
   if (rows_out) *rows_out = dims[0];
   return d;
 }

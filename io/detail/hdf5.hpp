@@ -248,8 +248,15 @@ std::vector<T> read_dataset(hid_t loc, const std::string& name, hid_t mem_type, 
     throw Error(w.at(name), "dataset has shape " + (g.empty() ? "scalar" : g) + ", expected " + e);
   }
   dims = got;
-  hsize_t n = 1;
-  for (hsize_t k : got) n *= k;
+  // The declared shape must be backed by data in the file: a few bytes of header can declare
+  // 2^40 elements (a chunked dataset never written), which must not become an allocation.
+  hsize_t n = 1, need = 0;
+  bool overflow = false;
+  for (hsize_t k : got) overflow |= __builtin_mul_overflow(n, k, &n);
+  overflow |= __builtin_mul_overflow(n, hsize_t(H5Tget_size(ft)), &need);
+  if (overflow || H5Dget_storage_size(d) < need)
+    throw Error(w.at(name), "dataset holds " + std::to_string(H5Dget_storage_size(d)) +
+                                " bytes of data, fewer than its shape needs (truncated or corrupt)");
   std::vector<T> out(n);
   if (n > 0)
     check_status(H5Dread(d, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), w, name, "cannot read dataset");

@@ -199,6 +199,31 @@ TEST_F(TrajectoryReader, StringAttributeWithSeveralStringsIsAnError) {
   }
 }
 
+// Shown by an edit script run through the trajectory fuzz target (ASan out-of-memory): a dataset can
+// declare 2^36 rows in a few bytes (chunked, never written); the reader allocated them.
+TEST_F(TrajectoryReader, DatasetShapeWithoutDataIsAnError) {
+  const auto t = two_frames();
+  synth::write_synthetic_trajectory(file("t.h5"), t);
+  {
+    const hid_t f = H5Fopen(file("t.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    H5Ldelete(f, "/frames/000000/position", H5P_DEFAULT);
+    const hsize_t dims[2] = {hsize_t(1) << 36, 3}, chunk[2] = {16, 3};
+    const hid_t space = H5Screate_simple(2, dims, nullptr);
+    const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 2, chunk);
+    const hid_t d = H5Dcreate2(f, "/frames/000000/position", H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    H5Fclose(f);
+  }
+  const io::Trajectory tr = io::open_trajectory(file("t.h5"));
+  expect_error([&] { tr.read_frame(0, io::kPosition); },
+               {file("t.h5"), "/frames/000000/position", "fewer than its 68719476736 rows need"});
+}
+
 // The real writer (io/trajectory_writer) and this reader follow docs/output.md independently:
 // what one writes the other reads back bit-exactly.
 TEST_F(TrajectoryReader, ReadsWhatTheTrajectoryWriterWrites) {

@@ -247,6 +247,32 @@ TEST(Checkpoint, MissingDatasetIsReported) {
   EXPECT_NE(msg.find("corrupt"), std::string::npos) << msg;
 }
 
+// A dataset can declare 2^36 elements in a few bytes (chunked, never written): the reader must
+// say so instead of allocating them (shown through the trajectory fuzz target; same helper shape).
+TEST(Checkpoint, DatasetShapeWithoutDataIsReported) {
+  const std::string path = temp_path("hugedataset.h5");
+  tumbler::io::write_checkpoint(path, make_state());
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    H5Ldelete(f, "/particles/forces", H5P_DEFAULT);
+    const hsize_t dims = hsize_t(1) << 36, chunk = 16;
+    const hid_t space = H5Screate_simple(1, &dims, nullptr);
+    const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 1, &chunk);
+    const hid_t d = H5Dcreate2(f, "/particles/forces", H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    H5Fclose(f);
+  }
+  const std::string msg = error_of(path);
+  EXPECT_NE(msg.find("forces"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("fewer than its shape needs"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("corrupt"), std::string::npos) << msg;
+}
+
 TEST(Checkpoint, FlippedBitInDataFailsChecksum) {
   const std::string path = temp_path("flipped.h5");
   tumbler::io::write_checkpoint(path, make_state());
