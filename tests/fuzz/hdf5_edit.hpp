@@ -68,13 +68,26 @@ class H5Edit {
   // the HDF5 file at `path` (a copy of the base). Returns false when the file cannot be opened.
   static bool apply(const std::string& path, Bytes& in) {
     Quiet quiet;
-    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    if (f < 0) return false;
-    {
-      H5Edit e(f, in);
-      for (int op = 0; op < kMaxOps && !in.done(); ++op) e.step();
+    std::vector<std::string> attr_names;
+    // One open/close per op: libhdf5 1.10.8's metadata cache can fail to close a file after
+    // H5Ocopy and deletes in one session ("can't remove tag info from list"), which leaves the
+    // file ID open for good (and crashes at library shutdown).
+    for (int op = 0; op < kMaxOps && !in.done(); ++op) {
+      const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+      if (f < 0) return false;
+      {
+        H5Edit e(f, in);
+        e.attr_names_.swap(attr_names);
+        e.step();
+        e.attr_names_.swap(attr_names);
+      }
+      const herr_t closed = H5Fclose(f);
+#ifdef TUMBLER_FUZZ_TRACE
+      std::fprintf(stderr, "op %d: H5Fclose %d\n", op, int(closed));
+      if (closed < 0) H5Eprint2(H5E_DEFAULT, stderr);
+#endif
+      if (closed < 0) return false;
     }
-    H5Fclose(f);
     return true;
   }
 
@@ -286,13 +299,9 @@ class H5Edit {
     if (d.ok() && !(in_.u8() & 1)) write_data(d, t, s, false);  // else: never written (fill values)
   }
 
-  bool dirty_ = true;  // objects_/attrs_ need a rescan
-
   void step() {
-    if (dirty_) scan();
-    dirty_ = true;
+    scan();
     const std::uint8_t op = in_.u8() % 11;
-    if (op == 5 || op == 6) dirty_ = false;  // values only: names and objects unchanged
     switch (op) {
       case 0: {  // delete an object
         if (const Object* o = pick_object(true)) H5Ldelete(f_, o->path.c_str(), H5P_DEFAULT);
