@@ -198,6 +198,29 @@ void BM_QuaternionIntegration(benchmark::State& st) {
 BENCHMARK_TEMPLATE(BM_QuaternionIntegration, double);
 BENCHMARK_TEMPLATE(BM_QuaternionIntegration, float);
 
+// Memory bandwidth of the backend (STREAM triad a = b + s c over 3 x 16M doubles, 384 MB, far
+// beyond the caches): the ceiling of the roofline estimate in docs/performance.md. Bytes counted:
+// two reads and one write of 8 bytes per element (plus the write-allocate read the hardware may add).
+template <class Exec>
+void BM_StreamTriad(benchmark::State& st) {
+  const int n = 16 * 1024 * 1024;
+  using V = Kokkos::View<double*, typename Exec::memory_space>;
+  V a("a", n), b("b", n), c("c", n);
+  Kokkos::deep_copy(b, 1.0);
+  Kokkos::deep_copy(c, 2.0);
+  for (auto _ : st) {
+    Kokkos::parallel_for("tumbler::stream_triad", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) { a(i) = b(i) + 3.0 * c(i); });
+    Kokkos::fence();
+  }
+  st.SetBytesProcessed(st.iterations() * std::int64_t(n) * 24);
+}
+#ifdef KOKKOS_ENABLE_SERIAL
+BENCHMARK_TEMPLATE(BM_StreamTriad, Kokkos::Serial)->Unit(benchmark::kMillisecond)->UseRealTime();
+#endif
+#ifdef KOKKOS_ENABLE_OPENMP
+BENCHMARK_TEMPLATE(BM_StreamTriad, Kokkos::OpenMP)->Unit(benchmark::kMillisecond)->UseRealTime();
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
