@@ -107,7 +107,9 @@ struct SphereContact {
     if (dist2 >= rsum * rsum) { xi = Vec3<Real>{}; return out; }  // contact open: reset the spring
     const Real dist = kmath::sqrt(dist2);
     const Real overlap = rsum - dist;
-    const Vec3<Real> n = dist > Real(0) ? d / dist : Vec3<Real>{0, 0, 1};  // coincident centres: any direction
+    // Coincident centres: any direction, but opposite for (i, j) and (j, i), so that a full list
+    // (which evaluates the pair from both sides) pushes the two apart instead of both along +z.
+    const Vec3<Real> n = dist > Real(0) ? d / dist : Vec3<Real>{0, 0, i < j ? Real(1) : Real(-1)};
     const Real r_eff = si.radius * sj.radius / rsum;
     const Real m_eff = si.mass * sj.mass / (si.mass + sj.mass);
     // Lever arms to the contact point, which sits inside the overlap zone.
