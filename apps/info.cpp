@@ -26,7 +26,11 @@ int cmd_info() {
   fmt::print("openmp threads: {}\n", concurrency<Kokkos::OpenMP>());
 #endif
   fmt::print("precisions: double float\n");
+#ifdef TUMBLER_SPHERES_ONLY
+  fmt::print("shapes: sphere (built with -DTUMBLER_SUPERQUADRICS=OFF)\n");
+#else
   fmt::print("shapes: sphere superquadric\n");
+#endif
   return 0;
 }
 

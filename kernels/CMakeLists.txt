@@ -8,3 +8,10 @@ else()
   add_library(tumbler_kernels INTERFACE)
   target_link_libraries(tumbler_kernels INTERFACE tumbler_shapes)
 endif()
+
+# -DTUMBLER_SUPERQUADRICS=OFF compiles the sphere engine alone (a sphere scene runs the same
+# code either way; perf/run compares the two builds to show it).
+option(TUMBLER_SUPERQUADRICS "compile the superquadric engine" ON)
+if(NOT TUMBLER_SUPERQUADRICS)
+  target_compile_definitions(tumbler_kernels PUBLIC TUMBLER_SPHERES_ONLY)
+endif()

@@ -5,7 +5,9 @@
 
 #ifdef KOKKOS_ENABLE_CUDA
 template class tumbler::Simulation<double, Kokkos::Cuda, false>;
+#ifndef TUMBLER_SPHERES_ONLY
 template class tumbler::Simulation<double, Kokkos::Cuda, true>;
+#endif
 
 namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_cuda_double(const Scene& s) { return make_engine_for<double, Kokkos::Cuda>(s, "cuda"); }

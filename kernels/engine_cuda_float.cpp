@@ -5,7 +5,9 @@
 
 #ifdef KOKKOS_ENABLE_CUDA
 template class tumbler::Simulation<float, Kokkos::Cuda, false>;
+#ifndef TUMBLER_SPHERES_ONLY
 template class tumbler::Simulation<float, Kokkos::Cuda, true>;
+#endif
 
 namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_cuda_float(const Scene& s) { return make_engine_for<float, Kokkos::Cuda>(s, "cuda"); }

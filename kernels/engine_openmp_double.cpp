@@ -5,7 +5,9 @@
 
 #ifdef KOKKOS_ENABLE_OPENMP
 template class tumbler::Simulation<double, Kokkos::OpenMP, false>;
+#ifndef TUMBLER_SPHERES_ONLY
 template class tumbler::Simulation<double, Kokkos::OpenMP, true>;
+#endif
 
 namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_openmp_double(const Scene& s) { return make_engine_for<double, Kokkos::OpenMP>(s, "openmp"); }

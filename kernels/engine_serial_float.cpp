@@ -5,7 +5,9 @@
 
 #ifdef KOKKOS_ENABLE_SERIAL
 template class tumbler::Simulation<float, Kokkos::Serial, false>;
+#ifndef TUMBLER_SPHERES_ONLY
 template class tumbler::Simulation<float, Kokkos::Serial, true>;
+#endif
 
 namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_serial_float(const Scene& s) { return make_engine_for<float, Kokkos::Serial>(s, "serial"); }

@@ -3,9 +3,11 @@ add_executable(bench_drum bench_drum.cpp)
 target_link_libraries(bench_drum PRIVATE tumbler_kernels tumbler_io tumbler_warnings)
 
 # The speed/accuracy study (docs/performance.md): cost and error of every numerics knob.
-add_executable(bench_tradeoff bench_tradeoff.cpp)
-target_link_libraries(bench_tradeoff PRIVATE tumbler_kernels tumbler_io tumbler_warnings)
-target_compile_definitions(bench_tradeoff PRIVATE TUMBLER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(TUMBLER_SUPERQUADRICS)
+  add_executable(bench_tradeoff bench_tradeoff.cpp)
+  target_link_libraries(bench_tradeoff PRIVATE tumbler_kernels tumbler_io tumbler_warnings)
+  target_compile_definitions(bench_tradeoff PRIVATE TUMBLER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()
 
 find_package(benchmark QUIET)
 file(GLOB TUMBLER_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_kernel_*.cpp)

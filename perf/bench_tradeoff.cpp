@@ -251,6 +251,22 @@ void costs(const std::string& root, const std::string& sphere_state, const std::
     });
     line("accumulation", acc, "spheres_18k", c.rate, max_position_difference(ref.end, c.end), 1e-5, n_s);
   }
+  // Model only what a scene needs: rolling friction on, and the sphere bed run by the engine
+  // compiled for superquadrics (what a build without per-scene specialisation would run).
+  const Cost roll = drum_cost(spheres, sphere_state, steps, "openmp", [](Scene& s) { s.interaction_default.rolling_friction = 0.05; });
+  line("model", "rolling_friction 0.05 (off: the reference)", "spheres_18k", roll.rate, 0, 1e-5, n_s);
+  {
+    Scene s = io::load_scene(spheres);
+    Simulation<double, Kokkos::DefaultHostExecutionSpace, true> generic(s);
+    generic.restore(io::read_checkpoint(sphere_state));
+    generic.advance(5);
+    const auto t0 = std::chrono::steady_clock::now();
+    generic.advance(steps);
+    Kokkos::fence();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    line("model", "spheres in the superquadric engine", "spheres_18k", double(steps) * double(generic.size()) / wall,
+         max_position_difference(ref.end, generic.host_particles()), 1e-5, n_s);
+  }
   // dt: the drum's cost per simulated second scales as 1/dt at a fixed rate.
   for (const double frac : {0.05, 0.1, 0.2, 0.3}) line("dt", std::to_string(frac) + " T_R", "spheres_18k", ref.rate, 0, frac * tr, n_s);
 

@@ -1,3 +1,7 @@
+if(NOT TUMBLER_SUPERQUADRICS)
+  message(STATUS "Tumbler: tests need the superquadric engine (-DTUMBLER_SUPERQUADRICS=ON); not built")
+  return()
+endif()
 find_package(GTest REQUIRED)
 include(GoogleTest)
 

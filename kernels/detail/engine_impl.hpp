@@ -1,6 +1,7 @@
 // Engine adapter over one Simulation instantiation (included by kernels/engine_*.cpp only).
 #pragma once
 
+#include "core/error.hpp"
 #include "kernels/engine.hpp"
 
 namespace tumbler::detail {
@@ -48,7 +49,13 @@ template <class Real, class Exec>
 std::unique_ptr<Engine> make_engine_for(const Scene& s, const std::string& backend) {
   bool sq = false;
   for (const auto& sp : s.species) sq = sq || sp.shape == ShapeKind::Superquadric;
+#ifdef TUMBLER_SPHERES_ONLY
+  if (sq)
+    throw Error(s.source_path + " [species]", "the scene has superquadric species, but this build has the sphere engine only",
+                "spheres, or a build configured with -DTUMBLER_SUPERQUADRICS=ON (the default)");
+#else
   if (sq) return std::make_unique<EngineImpl<Real, Exec, true>>(s, backend);
+#endif
   return std::make_unique<EngineImpl<Real, Exec, false>>(s, backend);
 }
 
