@@ -40,9 +40,13 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
   fmt::print("  Rayleigh time {:.4g} s (species {}); dt = {:.3g} s is {:.3f} T_R\n", ts.rayleigh, ts.rayleigh_species, dt, dt / ts.rayleigh);
   fmt::print("  Hertz contact time {:.4g} s ({} at impact velocity {:.3g} m/s); dt is 1/{:.0f} of it\n", ts.hertz, ts.hertz_pair,
              ts.impact_velocity, ts.hertz / dt);
+  const StepLimit lim = step_limit(t);
+  fmt::print("  measured stable limit for {} {:.2g} T_R (perf/dt_sweep.py); accepted without warning up to {:.2g} T_R (limit / {:g})\n",
+             lim.superquadric ? "superquadrics" : "spheres", lim.measured, lim.warn, kStepSafetyFactor);
   int warnings = 0;
-  if (dt > 0.2 * ts.rayleigh) {
-    fmt::print("  WARNING: dt > 0.2 T_R: the run may be unstable or inaccurate; use dt <= {:.3g} s\n", 0.2 * ts.rayleigh);
+  if (dt > lim.warn * ts.rayleigh) {
+    fmt::print("  WARNING: dt > {:.2g} T_R: the run may be unstable or inaccurate (measured limit {:.2g} T_R for {}); use dt <= {:.3g} s\n",
+               lim.warn, lim.measured, lim.superquadric ? "superquadrics" : "spheres", lim.warn * ts.rayleigh);
     ++warnings;
   }
   if (ts.hertz / dt < 20) {

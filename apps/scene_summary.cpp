@@ -55,6 +55,13 @@ TimeScales time_scales(const Scene& s, const ModelTables& t) {
   return ts;
 }
 
+StepLimit step_limit(const ModelTables& t) {
+  bool sq = false;
+  for (const auto& sp : t.species) sq = sq || sp.shape == kSuperquadric;
+  const double measured = sq ? kStableStepSuperquadric : kStableStepSphere;
+  return {measured, measured / kStepSafetyFactor, sq};
+}
+
 double drum_fill_fraction(const Scene& s, const ModelTables& t, const std::vector<std::int64_t>& counts) {
   if (!s.drum.enabled) return 0;
   double v = 0;

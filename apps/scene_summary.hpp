@@ -21,6 +21,25 @@ struct TimeScales {
 // t_c = 2.868 (m*² / (R* Y*² v))^{1/5} for the characteristic impact velocity v.
 TimeScales time_scales(const Scene& s, const ModelTables& t);
 
+// Largest stable dt / T_R measured by perf/dt_sweep.py (perf/results/dt_sweep.json, docs/stability.md):
+// 120 particles poured into a box onto a floor, E = 1e7 Pa, e = 0.5, T_R of the smallest semi-axis.
+// Beyond it the run trips the 20% overlap guard. Superquadrics: the smaller of the 2:1 prolate (0.97)
+// and the thesis-shaped 4:1 oblate (1.18) ellipsoid.
+inline constexpr double kStableStepSphere = 1.04;
+inline constexpr double kStableStepSuperquadric = 0.97;
+// tumbler check warns above measured limit / kStepSafetyFactor: the sweep's scene is benign (one
+// pour, ~1 m/s impacts); denser or faster scenes, strong damping and restitution accuracy (the
+// rebound error is first order in dt / t_c) all want a margin, and limit / 5 keeps spheres at the
+// usual 0.2 T_R.
+inline constexpr double kStepSafetyFactor = 5;
+
+struct StepLimit {
+  double measured;  // measured stable dt / T_R for the scene's most demanding shape
+  double warn;      // the fraction tumbler check accepts without a warning
+  bool superquadric;
+};
+StepLimit step_limit(const ModelTables& t);
+
 // Volume of particles to insert over the drum's volume (0 without a drum).
 double drum_fill_fraction(const Scene& s, const ModelTables& t, const std::vector<std::int64_t>& counts);
 
