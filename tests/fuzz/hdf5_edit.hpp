@@ -327,13 +327,21 @@ class H5Edit {
         }
         break;
       }
-      case 5: {  // overwrite an attribute's value, keeping its type and shape
+      case 5: {  // a new value for an attribute, keeping its type and shape
+        // Recreated rather than written in place: H5Awrite on an attribute added in an earlier
+        // session overran HDF5's buffer for it (ASan, inside H5O__attr_write of libhdf5 1.10.8).
         if (const Attr* a = pick_attr()) {
-          Id at(H5Aopen_by_name(f_, a->object.c_str(), a->name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-          if (!at.ok()) break;
-          Id t(H5Aget_type(at), H5Tclose);
-          Id s(H5Aget_space(at), H5Sclose);
-          if (t.ok() && s.ok()) write_data(at, t, s, true);
+          Id t(-1, H5Tclose), s(-1, H5Sclose);
+          {
+            Id at(H5Aopen_by_name(f_, a->object.c_str(), a->name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+            if (!at.ok()) break;
+            t.id = H5Aget_type(at);
+            s.id = H5Aget_space(at);
+          }
+          if (!t.ok() || !s.ok() || H5Adelete_by_name(f_, a->object.c_str(), a->name.c_str(), H5P_DEFAULT) < 0) break;
+          Id at(H5Acreate_by_name(f_, a->object.c_str(), a->name.c_str(), t, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                H5Aclose);
+          if (at.ok()) write_data(at, t, s, true);
         }
         break;
       }
