@@ -129,7 +129,7 @@ void bin_particles(const XView& x, int n, Real cell_size, const Domain<Real>& do
         if (final) offsets(c) = acc;
         acc += k;
       });
-  Kokkos::deep_copy(counts, 0);
+  Kokkos::deep_copy(Exec(), counts, 0);
   Kokkos::parallel_for(
       "tumbler::bin_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
         const int c = cell_of(i);

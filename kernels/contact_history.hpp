@@ -45,7 +45,7 @@ void carry_history(const NeighborList<Exec>& prev_nl, const ContactHistory<Real,
   auto old_offsets = prev_nl.offsets;
   const bool have_old = prev_nl.n > 0 && old_row_of_id.extent(0) > 0 && old_values.extent(0) > 0;
   const std::int64_t old_max = std::int64_t(old_row_of_id.extent(0));
-  Kokkos::deep_copy(row_of_id, -1);
+  Kokkos::deep_copy(Exec(), row_of_id, -1);
   Kokkos::parallel_for(
       "tumbler::history_carry", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
         const std::int64_t my_id = id(i);

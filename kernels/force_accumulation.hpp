@@ -68,8 +68,10 @@ struct ForceAccumulator {
       stats.contacts /= 2;  // each contact was seen from both sides
       return stats;
     }
-    Kokkos::deep_copy(f, Real(0));
-    Kokkos::deep_copy(t, Real(0));
+    // On the backend's own space: a plain deep_copy of host memory would run on the default
+    // host space (OpenMP), costing a Serial run two parallel regions a step.
+    Kokkos::deep_copy(Exec(), f, Real(0));
+    Kokkos::deep_copy(Exec(), t, Real(0));
     if (mode == Accumulation::HalfScatter) {
       if (scatter_len != f.extent(0) || scatter_src != f.data()) {
         sf = Scatter(f);

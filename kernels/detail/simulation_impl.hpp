@@ -351,7 +351,7 @@ void Simulation<Real, Exec, HasSQ>::rebuild() {
   const RadiusOf<Real, Exec> radius_of{p_.species, species_};
   build_neighbor_list(p_.x, n, radius_of, skin_, domain_, grid_, !acc_.wants_full_list(), nl_);
   carry_history(nl_prev_, hist_prev_, nl_, p_.id, next_id_, hist_);
-  Kokkos::deep_copy(Kokkos::subview(x_build_, std::make_pair(0, n), Kokkos::ALL()),
+  Kokkos::deep_copy(Exec(), Kokkos::subview(x_build_, std::make_pair(0, n), Kokkos::ALL()),
                     Kokkos::subview(p_.x, std::make_pair(0, n), Kokkos::ALL()));
   force_rebuild_ = false;
   report_.rebuilds += 1;
