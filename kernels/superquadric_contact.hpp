@@ -247,7 +247,10 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact(
   // Everything in A's body frame: B's centre cb and orientation mb (B body -> A frame).
   const Vec3<Real> cb = rotate_inv(qa, d);
   const Mat3<Real> mb = rotation_matrix(conj(qa) * qb);
-  if (opt.use_obb && obb_separated(Vec3<Real>{sa.a, sa.b, sa.c}, Vec3<Real>{sb.a, sb.b, sb.c}, mb, cb)) return out;
+  // A pair with a warm start was solved last step (in contact, or apart by less than its
+  // separation bound): the box test would rarely reject it and costs ~7% of a warm solve.
+  const bool warm_ok = warm.lambda > Real(0);
+  if (opt.use_obb && !warm_ok && obb_separated(Vec3<Real>{sa.a, sa.b, sa.c}, Vec3<Real>{sb.a, sb.b, sb.c}, mb, cb)) return out;
   if (!(norm2(cb) > Real(0))) {  // coincident centres: no midway point; report a deep contact
     out.contact = true;
     out.overlap = ra + rb;
@@ -263,7 +266,6 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact(
   Real lam;
   PairGauges<Real> e;
   bool ok = false;
-  const bool warm_ok = warm.lambda > Real(0);
   if (warm_ok) {
     x = Real(0.5) * (warm.point_a + cb + mb * warm.point_b);
     lam = warm.lambda;

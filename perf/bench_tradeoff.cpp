@@ -179,10 +179,11 @@ ForceErrors ellipsoid_force_errors(const std::vector<PairCase>& pairs, const SqC
 
 void accuracy_superquadrics() {
   const auto pairs = ellipsoid_pairs(400);
-  auto report = [&](const char* knob, double tol, int cap, bool bounding) {
+  auto report = [&](const char* knob, double tol, int cap, bool bounding, bool obb = true) {
     SqContactOptions<double> o;
     o.tolerance = tol;
     o.max_iterations = cap;
+    o.use_obb = obb;
     const ForceErrors fe = ellipsoid_force_errors(pairs, o, bounding);
     std::printf(
         "{\"study\": \"%s\", \"newton_tolerance\": %.0e, \"newton_max_iterations\": %d, \"curvature\": \"%s\", "
@@ -193,6 +194,7 @@ void accuracy_superquadrics() {
   for (const double tol : {1e-3, 1e-4, 1e-6, 1e-8, 1e-10}) report("newton_tolerance", tol, 16, false);
   for (const int cap : {1, 2, 4, 8, 16}) report("newton_max_iterations", 1e-8, cap, false);
   report("curvature", 1e-8, 16, true);
+  report("oriented_box_test_off", 1e-8, 16, false, false);
 }
 
 // Drum throughput of a settled state with one knob changed; positions after the run, to show
