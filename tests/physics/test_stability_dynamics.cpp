@@ -229,9 +229,12 @@ std::vector<double> spring_lengths(const Sim& sim) {
 // closed steps one spring of length v_t dt (two, equal, where a full list holds the pair from both
 // sides) (relative 1e-6 double, 1e-3 float: the spring
 // is a float sum of a 1e-9 m increment), none on open steps, forces finite throughout.
+// The particle is moved by hand, not by its velocity: the superquadric separation cache (whose
+// bound assumes x += dt v) is off, as it must be whenever positions change outside the integrator.
 template <class Real, class Exec, bool SQ>
-void drive_open_close(const Scene& s, const Vec3<double>& fixed, const Vec3<double>& normal, double touch_distance,
+void drive_open_close(Scene s, const Vec3<double>& fixed, const Vec3<double>& normal, double touch_distance,
                       const char* what) {
+  s.numerics.separation_cache = false;
   Simulation<Real, Exec, SQ> sim(s);
   const bool wall = !s.planes.empty();
   if (!wall) sim.add_particle(0, fixed, {0, 0, 0});
