@@ -154,14 +154,16 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::set_accumulation(Accumulation a) {
   if (a == Accumulation::Auto) {
-    // Measured defaults (docs/performance.md): plain half list on Serial; on OpenMP the full list
-    // (no atomics, deterministic) for spheres, but a half list with atomics when superquadrics
-    // make every pair evaluation expensive (a full list solves each contact twice); atomics on GPUs.
+    // Measured defaults (docs/performance.md): plain half list on Serial; on OpenMP the half list
+    // with per-thread ScatterView copies for spheres (18k drum, 2 threads: 5.4e6 particle-steps/s
+    // against 4.9e6 with atomics and 3.8e6 with the full list, which evaluates every pair twice;
+    // "full" remains the choice for bitwise-reproducible OpenMP runs), a half list with atomics
+    // for superquadrics; atomics on GPUs.
 #ifdef KOKKOS_ENABLE_CUDA
     if (std::is_same<Exec, Kokkos::Cuda>::value) a = Accumulation::HalfAtomic;
     else
 #endif
-    a = exec_is_serial<Exec>() || HasSQ ? Accumulation::HalfAtomic : Accumulation::Full;
+    a = exec_is_serial<Exec>() || HasSQ ? Accumulation::HalfAtomic : Accumulation::HalfScatter;
   }
   if (a != acc_.mode) force_rebuild_ = true;
   acc_.mode = a;

@@ -109,7 +109,10 @@ bool bitwise_equal(const RunState& a, const RunState& b) {
 
 // Engine level: 0 -> 2T equals 0 -> T, checkpoint to disk, restore into a fresh engine, T -> 2T.
 void split_run(const std::string& backend, RunState& whole, RunState& split) {
-  const Scene s = io::parse_scene(kScene, "<resume test>");
+  Scene s = io::parse_scene(kScene, "<resume test>");
+  // On OpenMP only the full list sums each particle's forces in a fixed order (the default half
+  // list with per-thread copies follows the dynamic schedule), so resume can be exact there.
+  if (backend == "openmp") s.numerics.accumulation = Accumulation::Full;
   const std::int64_t half = 5000;  // T = 0.1 s: after both batches, while the drum turns
   auto a = make_engine(s, backend);
   a->setup();
@@ -133,7 +136,7 @@ TEST(Resume, SplitRunIsBitwiseIdenticalOnSerial) {
   EXPECT_TRUE(bitwise_equal(whole, split)) << "max difference " << max_state_difference(whole, split);
 }
 
-// OpenMP: the default full-list accumulation sums each particle's forces in a fixed order, so
+// OpenMP with the full list (split_run sets it): each particle's forces are summed in a fixed order, so
 // the split run is bitwise identical too; we assert the weaker documented guarantee, positions
 // and velocities within 1e-9 m and 1e-9 m/s (round-off of a 400-particle chaotic bed over 5000
 // steps stays far below that; a lost spring or wall phase would show at the 1e-6 level).
