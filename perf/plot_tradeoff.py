@@ -17,14 +17,15 @@ def main():
     rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip().startswith("{")]
     rate = {"double": None, "float": None}
     for r in rows:
-        if r.get("study") == "precision" and r.get("scene") == "spheres_18k":
+        if r.get("study") == "precision" and r.get("scene") == "spheres_18k" and "setting" in r:
             rate[r["setting"]] = r["particle_steps_per_s"]
     if len(sys.argv) > 4:
         rate = {"double": float(sys.argv[3]), "float": float(sys.argv[4])}
     n = 18000
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
     for prec, mark in (("double", "o-"), ("float", "s--")):
-        pts = sorted((r["dt_over_rayleigh"], r) for r in rows if r.get("study") == "dt" and r["precision"] == prec)
+        pts = sorted(((r["dt_over_rayleigh"], r) for r in rows if r.get("study") == "dt" and r.get("precision") == prec),
+                     key=lambda t: t[0])
         if not pts or not rate[prec]:
             continue
         cost = [n / (rate[prec] * r["dt"]) for _, r in pts]  # wall seconds per simulated second
