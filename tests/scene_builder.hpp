@@ -33,6 +33,18 @@ inline SpeciesSpec sphere_species(const std::string& name, double radius, std::i
   return sp;
 }
 
+// A superquadric species of semi-axes a, b, c and blockiness n1 = n2 = n (2: an ellipsoid).
+inline SpeciesSpec superquadric_species(const std::string& name, double a, double b, double c, double n = 2) {
+  SpeciesSpec s;
+  s.name = name;
+  s.shape = ShapeKind::Superquadric;
+  s.semi_axes = {a, b, c};
+  s.n1 = s.n2 = n;
+  s.material = "glass";
+  s.count = 0;
+  return s;
+}
+
 inline PlaneSpec floor_plane(double z = 0) {
   PlaneSpec p;
   p.name = "floor";

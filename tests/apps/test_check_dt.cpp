@@ -3,6 +3,8 @@
 // and warns above that limit over the safety factor 5 (docs/stability.md).
 #include <gtest/gtest.h>
 
+#include "apps/tumbler_cli.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,18 +18,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result { int rc; std::string out; };
+using tumbler::test::Result;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string("OMP_NUM_THREADS=1 ") + TUMBLER_EXE + " " + args + " 2>&1";
-  Result r{0, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), int(buf.size()), p)) r.out += buf.data();
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
+Result run(const std::string& args) { return tumbler::test::run_tumbler(args); }
 
 // The demo scene with its dt replaced, written to a temporary file; `superquadric` turns the
 // large species into a 2:1 ellipsoid of the same smallest semi-axis (so T_R is unchanged).

@@ -2,6 +2,8 @@
 // command line ending in a clear message and exit code 1, never a crash or a half-written output.
 #include <gtest/gtest.h>
 
+#include "apps/tumbler_cli.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,25 +18,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result { int rc; std::string out; };
+using tumbler::test::Result;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string("OMP_NUM_THREADS=1 ") + TUMBLER_EXE + " " + args + " 2>&1";
-  Result r{0, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), int(buf.size()), p)) r.out += buf.data();
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
+Result run(const std::string& args) { return tumbler::test::run_tumbler(args); }
 
-fs::path tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("tumbler_cli_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path tmp(const std::string& name) { return tumbler::test::fresh_dir("cli", name); }
 
 const std::string demo = std::string(TUMBLER_SOURCE_DIR) + "/scenes/demo.toml";
 

@@ -4,6 +4,8 @@
 // and, when compared anyway, disagrees (exit 4); a directory that is not a run is a clear error.
 #include <gtest/gtest.h>
 
+#include "apps/tumbler_cli.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,19 +24,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result { int rc; std::string out; };
+using tumbler::test::Result;
 
-Result run(const std::string& args, int threads = 1) {
-  const std::string cmd = "OMP_NUM_THREADS=" + std::to_string(threads) + " OMP_WAIT_POLICY=passive " + TUMBLER_EXE +
-                          " " + args + " 2>&1";
-  Result r{0, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), int(buf.size()), p)) r.out += buf.data();
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
+Result run(const std::string& args, int threads = 1) { return tumbler::test::run_tumbler(args, threads); }
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p);

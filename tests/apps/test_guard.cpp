@@ -4,6 +4,8 @@
 // overlaps is caught by the speed bound; sound runs never trip it.
 #include <gtest/gtest.h>
 
+#include "apps/tumbler_cli.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -84,25 +86,11 @@ std::string scene_text(const std::string& dt, const std::string& end, const std:
   return s;
 }
 
-struct Result { int rc; std::string out; };
+using tumbler::test::Result;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string("OMP_NUM_THREADS=1 ") + TUMBLER_EXE + " " + args + " 2>&1";
-  Result r{0, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), int(buf.size()), p)) r.out += buf.data();
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
+Result run(const std::string& args) { return tumbler::test::run_tumbler(args); }
 
-fs::path tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("tumbler_guard_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path tmp(const std::string& name) { return tumbler::test::fresh_dir("guard", name); }
 
 std::int64_t failing_step(const std::string& out) {
   const std::string key = "unstable at step ";

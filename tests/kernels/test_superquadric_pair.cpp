@@ -22,15 +22,8 @@ template <class C>
 class SuperquadricPair : public ::testing::Test {};
 TYPED_TEST_SUITE(SuperquadricPair, test::DoubleConfigs);
 
-SpeciesSpec superquadric(const std::string& name, double a, double b, double c, double n) {
-  SpeciesSpec s;
-  s.name = name;
-  s.shape = ShapeKind::Superquadric;
-  s.semi_axes = {a, b, c};
-  s.n1 = s.n2 = n;
-  s.material = "glass";
-  s.count = 0;
-  return s;
+SpeciesSpec superquadric(const std::string& name, double a, double b, double c, double n = 2) {
+  return test::superquadric_species(name, a, b, c, n);
 }
 
 constexpr double kBox = 0.0136;  // periodic cube (m)

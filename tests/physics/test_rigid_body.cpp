@@ -19,14 +19,7 @@ class RigidBody : public ::testing::Test {};
 TYPED_TEST_SUITE(RigidBody, test::DoubleConfigs);
 
 SpeciesSpec ellipsoid(const std::string& name, double a, double b, double c, double n = 2) {
-  SpeciesSpec s;
-  s.name = name;
-  s.shape = ShapeKind::Superquadric;
-  s.semi_axes = {a, b, c};
-  s.n1 = s.n2 = n;
-  s.material = "glass";
-  s.count = 0;
-  return s;
+  return test::superquadric_species(name, a, b, c, n);
 }
 
 // Torque-free asymmetric top spinning close to its intermediate axis: the Dzhanibekov flip.

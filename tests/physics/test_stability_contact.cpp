@@ -333,14 +333,7 @@ Scene still_scene() {
 }
 
 SpeciesSpec sq_species(const std::string& name, double a, double b, double c, double n = 2) {
-  SpeciesSpec s;
-  s.name = name;
-  s.shape = ShapeKind::Superquadric;
-  s.semi_axes = {a, b, c};
-  s.n1 = s.n2 = n;
-  s.material = "glass";
-  s.count = 0;
-  return s;
+  return test::superquadric_species(name, a, b, c, n);
 }
 
 // Exactly touching: the Hertz force is 4/3 Y* sqrt(R*) delta^{3/2}, so zero overlap gives zero

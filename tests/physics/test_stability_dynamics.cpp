@@ -47,14 +47,7 @@ double hertz_time(double youngs, double mstar, double rstar, double v) {
 double sphere_mass(double r) { return kRho * 4.0 / 3.0 * M_PI * r * r * r; }
 
 SpeciesSpec sq_species(const std::string& name, double a, double b, double c, double n = 2) {
-  SpeciesSpec s;
-  s.name = name;
-  s.shape = ShapeKind::Superquadric;
-  s.semi_axes = {a, b, c};
-  s.n1 = s.n2 = n;
-  s.material = "glass";
-  s.count = 0;
-  return s;
+  return test::superquadric_species(name, a, b, c, n);
 }
 
 template <class Real, class Exec, bool SQ>
