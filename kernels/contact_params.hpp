@@ -17,6 +17,9 @@ struct SpeciesParams {
   Real mass = 0, inv_mass = 0;
   Real inertia[3] = {0, 0, 0};      // principal moments, body frame
   Real inv_inertia[3] = {0, 0, 0};
+  // Bound on how fast a surface point moves per unit |omega| over a free-rotor step: the bounding
+  // radius times I_max / I_min (|L| is conserved); the superquadric separation cache uses it.
+  Real turn_reach = 0;
 };
 
 // Hertz–Mindlin coefficients of one material pair (DESIGN.md): 1/Y* = (1−ν₁²)/Y₁ + (1−ν₂²)/Y₂,

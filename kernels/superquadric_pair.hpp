@@ -34,7 +34,8 @@ KOKKOS_INLINE_FUNCTION Real combine_radii(Real ra, Real rb) {
   return inv > Real(0) ? Real(1) / inv : ra;
 }
 
-// I_max / I_min: bounds |omega| over a free-rotor step by the start's |omega| (|L| is conserved).
+// I_max / I_min: bounds |omega| over a free-rotor step by the start's |omega| (|L| is conserved);
+// SpeciesParams::turn_reach holds it times the bounding radius, computed once at set-up.
 template <class Real>
 KOKKOS_INLINE_FUNCTION Real inertia_spread(const SpeciesParams<Real>& s) {
   const Real hi = tmax(tmax(s.inertia[0], s.inertia[1]), s.inertia[2]);
@@ -81,8 +82,8 @@ struct MixedContact {
       const Real gap = hist(k, kSqGapSlot);
       if (gap > Real(0)) {
         const Vec3<Real> dv = load3<Real>(sphere.v, i) - load3<Real>(sphere.v, j);
-        const Real turn_i = si.radius * norm(load3<Real>(sphere.omega, i)) * inertia_spread(si);
-        const Real turn_j = sj.radius * norm(load3<Real>(sphere.omega, j)) * inertia_spread(sj);
+        const Real turn_i = si.turn_reach * norm(load3<Real>(sphere.omega, i));
+        const Real turn_j = sj.turn_reach * norm(load3<Real>(sphere.omega, j));
         const Real left = gap - Real(1.01) * sphere.dt * (norm(dv) + turn_i + turn_j);
         hist(k, kSqGapSlot) = left > Real(0) ? left : Real(0);
         if (left > Real(0)) return out;  // still apart: no solve

@@ -69,6 +69,7 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
     r.a = Real(s.a); r.b = Real(s.b); r.c = Real(s.c); r.n1 = Real(s.n1); r.n2 = Real(s.n2);
     r.mass = Real(s.mass); r.inv_mass = Real(s.inv_mass);
     for (int d = 0; d < 3; ++d) { r.inertia[d] = Real(s.inertia[d]); r.inv_inertia[d] = Real(s.inv_inertia[d]); }
+    r.turn_reach = r.radius * inertia_spread(r);
     hs(k) = r;
     max_bounding_radius_ = std::max<Real>(max_bounding_radius_, r.radius);
     rmin = std::min(rmin, s.radius);
