@@ -199,6 +199,18 @@ int cmd_run(const RunOptions& o) {
   log.say(false, "tumbler {} run {} backend {} precision {} threads {} accumulation {}", TUMBLER_VERSION, o.scene,
           engine->backend(), engine->precision(), Kokkos::DefaultHostExecutionSpace().concurrency(), engine->accumulation());
 
+  // Wall time spent writing frames, checkpoints and keeping guard snapshots, reported at the end
+  // so that every run states what its output cost.
+  struct Spent {
+    int count = 0;
+    double seconds = 0;
+  } frames_spent, ckpt_spent, snap_spent;
+  auto timed = [](Spent& s, auto&& f) {
+    const auto a = clock::now();
+    f();
+    s.seconds += std::chrono::duration<double>(clock::now() - a).count();
+    ++s.count;
+  };
   const bool output = scene.output.enabled;
   std::unique_ptr<io::TrajectoryWriter> writer;
   std::int64_t last_frame_step = -1;
@@ -210,7 +222,7 @@ int cmd_run(const RunOptions& o) {
       meta.dt = dt;
       meta.scene_text = scene.source_text;
       writer = std::make_unique<io::TrajectoryWriter>(io::TrajectoryWriter::create(traj, meta, writer_species(scene, engine->tables()), scene.drum));
-      writer->write_frame(engine->host_particles(), engine->time(), engine->step(), engine->drum_angle());
+      timed(frames_spent, [&] { writer->write_frame(engine->host_particles(), engine->time(), engine->step(), engine->drum_angle()); });
       last_frame_step = engine->step();
     } else {
       writer = std::make_unique<io::TrajectoryWriter>(io::TrajectoryWriter::append(traj, resumed.frames_written));
@@ -241,8 +253,11 @@ int cmd_run(const RunOptions& o) {
   };
   auto save = [&](const char* why) {
     if (!scene.checkpoint.enabled) return;
-    RunState st = current_state();
-    io::write_checkpoint(ckpt, st);
+    RunState st;
+    timed(ckpt_spent, [&] {
+      st = current_state();
+      io::write_checkpoint(ckpt, st);
+    });
     log.say(false, "checkpoint ({}) at t = {:g} s, step {}: {}", why, engine->time(), engine->step(), ckpt);
     if (guard_on) keep(std::move(st));
   };
@@ -272,7 +287,7 @@ int cmd_run(const RunOptions& o) {
     }
     const double t = engine->time();
     if (output && t >= next_frame - 0.5 * dt) {
-      writer->write_frame(engine->host_particles(), t, engine->step(), engine->drum_angle());
+      timed(frames_spent, [&] { writer->write_frame(engine->host_particles(), t, engine->step(), engine->drum_angle()); });
       last_frame_step = engine->step();
       while (next_frame <= t + 0.5 * dt) next_frame += frame_every > 0 ? frame_every : end_time;
     }
@@ -282,7 +297,7 @@ int cmd_run(const RunOptions& o) {
     if (ckpt_due) while (next_ckpt <= t + 0.5 * dt) next_ckpt += ckpt_every;
     if (std::chrono::duration<double>(now - last_ckpt_wall).count() >= scene.checkpoint.every_wall_seconds) ckpt_due = true;
     if (ckpt_due) { save("periodic"); last_ckpt_wall = now; }
-    if (guard_on && engine->step() >= last_good_step + guard_every) keep(current_state());
+    if (guard_on && engine->step() >= last_good_step + guard_every) timed(snap_spent, [&] { keep(current_state()); });
     if (o.stop_after >= 0 && wall >= o.stop_after) g_signal.store(-1);
     if (g_signal.load() != 0) {
       const int sig = g_signal.load();
@@ -311,7 +326,7 @@ int cmd_run(const RunOptions& o) {
   if (!o.quiet && tty) fmt::print(stderr, "\n");
   if (output && last_frame_step != engine->step()) {
     // The last frame is the end state.
-    writer->write_frame(engine->host_particles(), engine->time(), engine->step(), engine->drum_angle());
+    timed(frames_spent, [&] { writer->write_frame(engine->host_particles(), engine->time(), engine->step(), engine->drum_angle()); });
   }
   save("end");
   const double wall = std::chrono::duration<double>(clock::now() - t0).count();
@@ -323,6 +338,12 @@ int cmd_run(const RunOptions& o) {
     log.say(true, "superquadric contacts: {} Newton solves, {:.2f} iterations each on average, {} fallbacks to the robust path, {} unconverged (no force applied that step)",
             r.newton_solves, r.newton_solves > 0 ? double(r.newton_iterations) / double(r.newton_solves) : 0.0, r.newton_fallbacks,
             r.newton_unconverged);
+  }
+  {
+    const auto pct = [&](const Spent& sp) { return 100.0 * sp.seconds / std::max(wall, 1e-9); };
+    log.say(true, "output cost: {} frames {:.2f} s ({:.2f}% of the run), {} checkpoints {:.2f} s ({:.2f}%), {} guard snapshots {:.2f} s ({:.2f}%)",
+            frames_spent.count, frames_spent.seconds, pct(frames_spent), ckpt_spent.count, ckpt_spent.seconds, pct(ckpt_spent),
+            snap_spent.count, snap_spent.seconds, pct(snap_spent));
   }
   log.say(true, "outputs: {}{}", out, output ? " (trajectory.h5, trajectory.xdmf for ParaView, checkpoint.h5, run.log)" : "");
   return kExitOk;

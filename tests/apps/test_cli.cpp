@@ -110,4 +110,33 @@ TEST(Cli, ResumeRefusesADifferentScene) {
   fs::remove_all(d);
 }
 
+// Every run states what its output cost: the frames and checkpoints it wrote, and their wall time.
+TEST(Cli, RunReportsTheCostOfItsOutput) {
+  const fs::path d = tmp("cost");
+  std::ifstream in(demo);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text.replace(text.find("end_time = 1.6"), 14, "end_time = 0.1");  // frames every 0.05 s: t = 0, 0.05, 0.1
+  std::ofstream(d / "short.toml") << text;
+  const Result r = run("run " + (d / "short.toml").string() + " --out " + (d / "o").string() + " --quiet");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  std::ifstream log(d / "o" / "run.log");
+  const std::string logged((std::istreambuf_iterator<char>(log)), {});
+  for (const std::string& where : {r.out, logged}) {
+    const std::size_t at = where.find("output cost: ");
+    ASSERT_NE(at, std::string::npos) << where;
+    int frames = -1, ckpts = -1;
+    double fs_ = -1, fp = -1, cs = -1, cp = -1;
+    ASSERT_EQ(std::sscanf(where.c_str() + at, "output cost: %d frames %lf s (%lf%% of the run), %d checkpoints %lf s (%lf%%)", &frames,
+                          &fs_, &fp, &ckpts, &cs, &cp),
+              6)
+        << where.substr(at, 200);
+    EXPECT_EQ(frames, 3);  // the start, t = 0.05 s and the end
+    EXPECT_EQ(ckpts, 1);   // the end (periodic ones are every 0.5 s)
+    EXPECT_GE(fs_, 0);
+    EXPECT_GE(cs, 0);
+    EXPECT_LT(fp + cp, 100);
+  }
+  fs::remove_all(d);
+}
+
 }  // namespace
