@@ -62,10 +62,27 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
   const double per_particle = 22 * real + 12 + 2 * 8 * (4 + 3 * real + 8) + 9 * real;
   fmt::print("  memory estimate {:.1f} MiB ({:.0f} bytes per particle)\n", per_particle * double(total) / 1048576.0, per_particle);
 
-  if (sample_steps > 0 && total > 0) {
+  if (total > 0) {
+    // Set-up places the first batch (so a region that cannot hold it is found here, not hours
+    // into a run) and computes the first forces; the timed sample is optional.
     auto engine = make_engine(scene, backend);
     engine->setup();
     fmt::print("  cell size {:.4g} m, neighbour skin {:.4g} m, accumulation {}\n", engine->cell_size(), engine->skin(), engine->accumulation());
+    const StepReport& ins = engine->report();
+    const std::int64_t batch = scene.insertion.batch_size > 0 ? std::min<std::int64_t>(scene.insertion.batch_size, ins.to_insert) : ins.to_insert;
+    if (ins.short_batches > 0) {
+      ++warnings;
+      fmt::print("  warning: the insertion region has room for {} of the first batch's {} particles (random placement of bounding "
+                 "spheres); the rest follow with later batches, so insertion takes longer than {} batches. A larger region or "
+                 "smaller batches keep to the schedule\n",
+                 ins.inserted, batch, (ins.to_insert + batch - 1) / std::max<std::int64_t>(batch, 1));
+    } else if (ins.to_insert > 0) {
+      fmt::print("  insertion: the first batch of {} particles fits the region\n", ins.inserted);
+    }
+    if (sample_steps <= 0) {
+      fmt::print("{}\n", warnings ? fmt::format("{} warning(s)", warnings) : std::string("no warnings"));
+      return 0;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     engine->advance(sample_steps);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

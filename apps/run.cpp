@@ -107,10 +107,10 @@ void report_unstable(Log& log, const Scene& scene, const std::string& scene_path
                          g.max_speed, scene.numerics.guard_speed_factor, g.speed_limit / scene.numerics.guard_speed_factor);
       break;
     case GuardTrip::Overlap:
-      what = fmt::format("an overlap of {:.1f}% of the smaller radius (limit {:.0f}%)", 100 * g.overlap_ratio, 100 * lim);
+      what = fmt::format("an overlap of {:.1f}% of the smaller particle's size (limit {:.0f}%; size = radius, or smallest semi-axis)", 100 * g.overlap_ratio, 100 * lim);
       break;
     default:
-      what = fmt::format("a wall overlap of {:.1f}% of the particle's radius (limit {:.0f}%)", 100 * g.wall_overlap_ratio, 100 * lim);
+      what = fmt::format("a wall overlap of {:.1f}% of the particle's size (limit {:.0f}%; size = radius, or smallest semi-axis)", 100 * g.wall_overlap_ratio, 100 * lim);
       break;
   }
   const bool dt_small = dt <= 0.2 * ts.rayleigh && dt <= ts.hertz / 20;
@@ -194,10 +194,12 @@ int cmd_run(const RunOptions& o) {
   fs::create_directories(out);
   const std::string traj = (fs::path(out) / "trajectory.h5").string();
   const std::string ckpt = (fs::path(out) / "checkpoint.h5").string();
+  // Threads the run's backend uses: one on Serial, the host's OpenMP threads otherwise.
+  const int threads = engine->backend() == std::string("serial") ? 1 : Kokkos::DefaultHostExecutionSpace().concurrency();
   Log log;
   log.open((fs::path(out) / "run.log").string(), !o.resume.empty());
   log.say(false, "tumbler {} run {} backend {} precision {} threads {} accumulation {}", TUMBLER_VERSION, o.scene,
-          engine->backend(), engine->precision(), Kokkos::DefaultHostExecutionSpace().concurrency(), engine->accumulation());
+          engine->backend(), engine->precision(), threads, engine->accumulation());
 
   // Wall time spent writing frames, checkpoints and keeping guard snapshots, reported at the end
   // so that every run states what its output cost.
@@ -263,6 +265,10 @@ int cmd_run(const RunOptions& o) {
   };
   if (guard_on) keep(current_state());
 
+  std::int64_t short_batches = engine->report().short_batches;
+  if (short_batches > 0)
+    log.say(!o.quiet, "insertion at t = {:g} s: the region had room for part of the first batch; {} of {} particles are in, the rest "
+            "follow with the next batches (insertion.every_steps)", engine->time(), engine->report().inserted, engine->report().to_insert);
   const auto t0 = clock::now();
   auto last_ckpt_wall = t0, last_progress = t0;
   const std::int64_t step0 = engine->step();
@@ -281,6 +287,12 @@ int cmd_run(const RunOptions& o) {
     const std::int64_t done = engine->advance_guarded(chunk);
     particle_steps += double(done) * double(std::max(n_before, engine->size()));
     const StepReport& rep = engine->report();
+    if (rep.short_batches > short_batches) {
+      short_batches = rep.short_batches;
+      if (!o.quiet && tty) fmt::print(stderr, "\n");
+      log.say(!o.quiet, "insertion at t = {:g} s: the region had room for part of the batch; {} of {} particles are in, the rest "
+              "follow with the next batches (insertion.every_steps)", engine->time(), rep.inserted, rep.to_insert);
+    }
     if (rep.guard.trip != GuardTrip::None) {
       report_unstable(log, scene, o.scene, out, rep.guard, ts, last_good, last_good_path);
       return kExitUnstable;
@@ -332,7 +344,17 @@ int cmd_run(const RunOptions& o) {
   const double wall = std::chrono::duration<double>(clock::now() - t0).count();
   log.say(true, "finished: t = {:g} s, {} steps in {:.1f} s wall, {:.3g} particle-steps/s ({} backend, {} threads, {})",
           engine->time(), engine->step() - step0, wall, particle_steps / std::max(wall, 1e-9), engine->backend(),
-          Kokkos::DefaultHostExecutionSpace().concurrency(), engine->precision());
+          threads, engine->precision());
+  if (engine->report().inserted < engine->report().to_insert)
+    log.say(true, "warning: only {} of the scene's {} particles were inserted by the end time; the region had room for part of {} "
+            "batches (a larger insertion region or more time between batches lets them all in)",
+            engine->report().inserted, engine->report().to_insert, engine->report().short_batches);
+  {
+    const StepReport& r = engine->report();
+    log.say(true, "deepest overlaps{}: {:.2f}% between particles, {:.2f}% against walls (of the particle's size: radius, or smallest semi-axis; guard limit {:.0f}%)",
+            o.resume.empty() ? "" : " since the resume", 100 * r.peak_overlap_ratio, 100 * r.peak_wall_overlap_ratio,
+            100 * scene.numerics.guard_max_overlap);
+  }
   if (engine->superquadrics()) {
     const StepReport& r = engine->report();
     log.say(true, "superquadric contacts: {} Newton solves, {:.2f} iterations each on average, {} fallbacks to the robust path, {} unconverged (no force applied that step)",

@@ -1,6 +1,9 @@
 // The particle store: structure of arrays in Kokkos Views, with capacity that grows on insertion.
 #pragma once
 
+#include <algorithm>
+#include <string>
+
 #include "core/kokkos_compat.hpp"
 
 #include <cstdint>
@@ -59,10 +62,18 @@ struct HostParticles {
   Kokkos::View<int*, Kokkos::HostSpace> species;
   Kokkos::View<std::int64_t*, Kokkos::HostSpace> id;
 
+  // Zero-filled by this thread: a View's own initialisation would run on the default host
+  // execution space (OpenMP), which a Serial run must not wake, least of all on a loaded machine.
   void allocate(std::size_t count) {
     n = count;
-    x = decltype(x)("hx", n); v = decltype(v)("hv", n); omega = decltype(omega)("homega", n);
-    q = decltype(q)("hq", n); species = decltype(species)("hspecies", n); id = decltype(id)("hid", n);
+    make(x, "hx"); make(v, "hv"); make(omega, "homega"); make(q, "hq"); make(species, "hspecies"); make(id, "hid");
+  }
+
+ private:
+  template <class V>
+  void make(V& view, const char* label) {
+    view = V(Kokkos::view_alloc(std::string(label), Kokkos::WithoutInitializing), n);
+    std::fill_n(view.data(), view.span(), typename V::non_const_value_type{});
   }
 };
 

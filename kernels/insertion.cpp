@@ -83,7 +83,7 @@ struct HashGrid {
 std::vector<PlacedParticle> place_particles(const InsertionSpec& ins, const std::vector<int>& todo,
                                             const std::vector<double>& radius,
                                             const std::vector<std::array<double, 4>>& existing, SplitMix64& rng,
-                                            const std::string& where) {
+                                            const std::string& where, bool partial) {
   double rmax = 0;
   for (double r : radius) rmax = std::max(rmax, r);
   HashGrid grid{2 * rmax, {}, {}};
@@ -107,6 +107,8 @@ std::vector<PlacedParticle> place_particles(const InsertionSpec& ins, const std:
   std::vector<PlacedParticle> out;
   out.reserve(order.size());
   double placed_volume = 0;
+  std::size_t left_out = 0;
+  double first_failed_radius = 0;
   for (int s : order) {
     const double rs = radius[s];
     bool ok = false;
@@ -131,19 +133,41 @@ std::vector<PlacedParticle> place_particles(const InsertionSpec& ins, const std:
         ok = true;
       }
     }
+    if (!ok && partial) {
+      if (left_out++ == 0) first_failed_radius = rs;
+      continue;
+    }
     if (!ok) {
       double batch_volume = 0;
       for (int t : todo) batch_volume += 4.0 / 3.0 * M_PI * radius[t] * radius[t] * radius[t];
       const double v = region_volume(r);
       std::ostringstream m;
+      // Where the centres of particles of this size can go: the region shrunk by their radius.
+      double centres = 0;
+      if (r.kind == RegionSpec::Kind::Box) {
+        centres = 1;
+        for (int k = 0; k < 3; ++k) centres *= std::max(0.0, r.hi[k] - r.lo[k] - 2 * rs);
+      } else {
+        centres = M_PI * std::pow(std::max(0.0, r.radius - rs), 2) * std::max(0.0, r.length - 2 * rs);
+      }
       m << "the insertion region cannot hold this batch: placed " << out.size() << " of " << todo.size()
         << " particles (" << existing.size() << " already present) before a particle of bounding radius " << rs
         << " m found no free spot in " << ins.max_attempts << " random tries; region volume " << v
-        << " m^3, batch volume " << batch_volume << " m^3 (fill fraction " << batch_volume / v << ")";
+        << " m^3 (" << centres << " m^3 for the centres of particles of that radius), batch volume of bounding spheres "
+        << batch_volume << " m^3 (fill fraction " << batch_volume / v << ")";
       throw Error(where, m.str(),
                   "random insertion reaches fill fractions of about 0.3; use a larger region, smaller batches "
                   "(insertion.batch_size with insertion.every_steps so earlier batches fall away), or more max_attempts");
     }
+  }
+  if (partial && out.empty() && !order.empty()) {
+    std::ostringstream m;
+    m << "the insertion region is full: not one of " << order.size() << " particles (" << existing.size()
+      << " already present) found a free spot in " << ins.max_attempts << " random tries (the first of bounding radius "
+      << first_failed_radius << " m)";
+    throw Error(where, m.str(),
+                "an insertion region the earlier particles have left (above the bed), a longer insertion.every_steps so "
+                "that they fall away first, or fewer particles");
   }
   return out;
 }

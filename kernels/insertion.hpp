@@ -31,12 +31,14 @@ struct PlacedParticle {
 };
 
 // Places `todo` (species indices) in the region avoiding `existing` spheres (x, y, z, r) and one
-// another; radii per species in bounding_radius. Throws tumbler::Error, with the numbers, when
-// a particle cannot be placed in max_attempts tries.
+// another; radii per species in bounding_radius; the larger particles first. A particle that finds
+// no free spot in max_attempts tries is left out when `partial` (the caller inserts it later) and
+// the others still get their tries; otherwise, or when not one particle fits, it throws
+// tumbler::Error with the numbers.
 std::vector<PlacedParticle> place_particles(const InsertionSpec& ins, const std::vector<int>& todo,
                                             const std::vector<double>& bounding_radius,
                                             const std::vector<std::array<double, 4>>& existing, SplitMix64& rng,
-                                            const std::string& where);
+                                            const std::string& where, bool partial = false);
 
 // Volume of the insertion region (m^3).
 double region_volume(const RegionSpec& r);

@@ -55,21 +55,28 @@ struct GuardReport {
   int nonfinite = 0;           // particles with a non-finite velocity
   double max_speed = 0;        // fastest particle (m/s)
   double speed_limit = 0;      // guard_speed_factor x the reference speed at that time (m/s)
-  double overlap_ratio = 0;    // deepest particle-particle overlap / smaller bounding radius
-  double wall_overlap_ratio = 0;  // deepest wall overlap / bounding radius
+  double overlap_ratio = 0;    // deepest particle-particle overlap / the smaller particle's smallest semi-axis
+  double wall_overlap_ratio = 0;  // deepest wall overlap / the particle's smallest semi-axis
   std::vector<std::int64_t> particle_ids;  // the worst particle first, then up to 7 more offenders
 };
 
 struct StepReport {
   int contacts = 0;            // particle–particle contacts
   int wall_contacts = 0;
-  double max_overlap_ratio = 0;       // particle–particle, fraction of the smaller bounding radius
-  double max_wall_overlap_ratio = 0;  // particle–wall, fraction of the bounding radius
+  // Overlaps as fractions of the particle's smallest semi-axis (its radius for a sphere; of the
+  // smaller of the two particles for a pair): this step's deepest, and the deepest since the
+  // start (or the resume) of the run.
+  double max_overlap_ratio = 0;       // particle–particle
+  double max_wall_overlap_ratio = 0;  // particle–wall
+  double peak_overlap_ratio = 0, peak_wall_overlap_ratio = 0;
   double max_speed = 0;        // m/s
   int nonfinite = 0;           // particles with non-finite velocity after the step
   GuardReport guard;
   std::int64_t rebuilds = 0;   // neighbour-list builds so far
   std::int64_t neighbor_pairs = 0;
+  // Insertion: particles inserted so far and in all; batches that placed fewer particles than
+  // they drew (the rest came with later batches).
+  std::int64_t inserted = 0, to_insert = 0, short_batches = 0;
   // Superquadric narrow phase, summed over the run (0 in sphere-only scenes).
   std::int64_t newton_solves = 0, newton_iterations = 0, newton_fallbacks = 0, newton_unconverged = 0;
 };

@@ -148,6 +148,7 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   inserted_per_species_.assign(ns, 0);
   total_to_insert_ = 0;
   for (auto c : to_insert_) total_to_insert_ += c;
+  report_.to_insert = total_to_insert_;
   ensure_capacity(std::size_t(std::max<std::int64_t>(total_to_insert_, 16)));
   update_drum(0.0);
 }
@@ -264,7 +265,11 @@ void Simulation<Real, Exec, HasSQ>::insert_batch() {
   }
   std::vector<double> radii;
   for (const auto& s : tables_.species) radii.push_back(s.radius);
-  const auto placed = place_particles(scene_.insertion, todo, radii, existing, rng_, scene_.source_path + " [insertion]");
+  // Batched insertion places what fits; the rest stays in the count still to insert and comes
+  // with the next batches (every_steps later). A single batch (batch_size = 0) must fit at once.
+  const bool partial = scene_.insertion.batch_size > 0;
+  const auto placed = place_particles(scene_.insertion, todo, radii, existing, rng_, scene_.source_path + " [insertion]", partial);
+  if (placed.size() < todo.size()) report_.short_batches += 1;
   std::vector<Vec3<double>> vel(placed.size(), Vec3<double>{scene_.insertion.velocity[0], scene_.insertion.velocity[1], scene_.insertion.velocity[2]});
   const std::size_t first = p_.size;
   append_particles(placed, vel);
@@ -282,6 +287,8 @@ void Simulation<Real, Exec, HasSQ>::insert_batch() {
   }
   for (const auto& pp : placed) inserted_per_species_[pp.species] += 1;
   inserted_ += std::int64_t(placed.size());
+  report_.inserted = inserted_;
+  report_.to_insert = total_to_insert_;
 }
 
 template <class Real, class Exec, bool HasSQ>
@@ -420,7 +427,7 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
           Vec3<Real> h{wh(i, 3 * slot), wh(i, 3 * slot + 1), wh(i, 3 * slot + 2)};
           const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, wall_w, r_eff, s.mass, pp(s.material, material), h, dt);
           wh(i, 3 * slot) = h.x; wh(i, 3 * slot + 1) = h.y; wh(i, 3 * slot + 2) = h.z;
-          if (r.touching) { fi += r.force_i; ti += r.torque_i; st.wall(touch.overlap / s.radius, i); }
+          if (r.touching) { fi += r.force_i; ti += r.torque_i; st.wall(touch.overlap / tmin(tmin(s.a, s.b), s.c), i); }
         };
         auto plane_touch = [&](const PlaneWall<Real>& pw) {
           if constexpr (HasSQ) { if (sq) return superquadric_plane_touch(s, xi, qi, pw, r_eff); }
@@ -482,6 +489,8 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::check_guard() {
   GuardReport& g = report_.guard;
+  report_.peak_overlap_ratio = std::max(report_.peak_overlap_ratio, report_.max_overlap_ratio);
+  report_.peak_wall_overlap_ratio = std::max(report_.peak_wall_overlap_ratio, report_.max_wall_overlap_ratio);
   if (!scene_.numerics.guard || g.trip != GuardTrip::None) return;
   // Host-side comparisons of what this step's reductions already brought back: no extra kernel
   // unless the guard trips.
@@ -686,6 +695,8 @@ void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
   if (s.build_positions.size() != 3 * n || s.forces.size() != 3 * n)
     throw Error("checkpoint", "particle arrays have inconsistent lengths");
   step_ = s.step; time_ = s.time; drum_angle_ = s.drum_angle; next_id_ = s.next_id; inserted_ = s.inserted;
+  report_.inserted = inserted_;
+  report_.to_insert = total_to_insert_;
   if (!s.inserted_per_species.empty()) inserted_per_species_ = s.inserted_per_species;
   rng_.state = s.rng_state;
   fallbacks_before_ = s.newton_fallbacks;

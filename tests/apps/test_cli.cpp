@@ -139,4 +139,19 @@ TEST(Cli, RunReportsTheCostOfItsOutput) {
   fs::remove_all(d);
 }
 
+// Every scene shipped in scenes/ is valid, places its first insertion batch whole and draws no
+// warning from tumbler check (time step, insertion room): a user's first run of any of them works.
+TEST(Cli, ShippedScenesPassCheckWithoutWarnings) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(TUMBLER_SOURCE_DIR) / "scenes")) {
+    if (e.path().extension() != ".toml") continue;
+    ++n;
+    const Result r = run("check --sample-steps 0 " + e.path().string());
+    EXPECT_EQ(r.rc, 0) << e.path() << "\n" << r.out;
+    EXPECT_NE(r.out.find("no warnings"), std::string::npos) << e.path() << "\n" << r.out;
+    if (r.out.find("insertion:") == std::string::npos) ADD_FAILURE() << "no insertion line for " << e.path() << "\n" << r.out;
+  }
+  EXPECT_GE(n, 13);  // the demo, Runs A and B, the four Run C mixtures, full size and reduced
+}
+
 }  // namespace
