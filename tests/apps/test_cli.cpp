@@ -154,4 +154,28 @@ TEST(Cli, ShippedScenesPassCheckWithoutWarnings) {
   EXPECT_GE(n, 13);  // the demo, Runs A and B, the four Run C mixtures, full size and reduced
 }
 
+// The example scenes a newcomer copies (README "Writing a scene", docs/scenes.md "A complete
+// small example") are valid and draw no warning from tumbler check.
+TEST(Cli, DocumentedExampleScenesPassCheckWithoutWarnings) {
+  const std::pair<const char*, const char*> docs[] = {{"README.md", "## Writing a scene"},
+                                                      {"docs/scenes.md", "## A complete small example"}};
+  const fs::path d = tmp("examples");
+  for (const auto& [file, heading] : docs) {
+    std::ifstream in(fs::path(TUMBLER_SOURCE_DIR) / file);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    const std::size_t h = text.find(heading);
+    ASSERT_NE(h, std::string::npos) << file << ": no heading " << heading;
+    const std::size_t a = text.find("```toml\n", h);
+    ASSERT_NE(a, std::string::npos) << file;
+    const std::size_t b = text.find("```", a + 8);
+    ASSERT_NE(b, std::string::npos) << file;
+    const fs::path scene = d / (fs::path(file).stem().string() + ".toml");
+    std::ofstream(scene) << text.substr(a + 8, b - (a + 8));
+    const Result r = run("check --sample-steps 0 " + scene.string());
+    EXPECT_EQ(r.rc, 0) << file << "\n" << r.out;
+    EXPECT_NE(r.out.find("no warnings"), std::string::npos) << file << "\n" << r.out;
+  }
+  fs::remove_all(d);
+}
+
 }  // namespace
