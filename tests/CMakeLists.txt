@@ -16,8 +16,8 @@ function(tumbler_add_test src)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE tumbler_test_main ${T_LIBS})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2\\;OMP_PROC_BIND=false\\;TUMBLER_SOURCE_DIR=${CMAKE_SOURCE_DIR}\\;TUMBLER_BINARY_DIR=${CMAKE_BINARY_DIR}")
+  # The tests' environment (OMP_NUM_THREADS=2, TUMBLER_SOURCE_DIR, ...) is set in processors.cmake.in.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 # tests/<layer>/test_*.cpp link only the layer they test (and what it depends on).
