@@ -62,6 +62,10 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
   const double per_particle = 22 * real + 12 + 2 * 8 * (4 + 3 * real + 8) + 9 * real;
   fmt::print("  memory estimate {:.1f} MiB ({:.0f} bytes per particle)\n", per_particle * double(total) / 1048576.0, per_particle);
 
+  const auto finish = [&] {
+    fmt::print("{}\n", warnings ? fmt::format("{} warning(s)", warnings) : std::string("no warnings"));
+    return 0;
+  };
   if (total > 0) {
     // Set-up places the first batch (so a region that cannot hold it is found here, not hours
     // into a run) and computes the first forces; the timed sample is optional.
@@ -79,10 +83,7 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
     } else if (ins.to_insert > 0) {
       fmt::print("  insertion: the first batch of {} particles fits the region\n", ins.inserted);
     }
-    if (sample_steps <= 0) {
-      fmt::print("{}\n", warnings ? fmt::format("{} warning(s)", warnings) : std::string("no warnings"));
-      return 0;
-    }
+    if (sample_steps <= 0) return finish();
     const auto t0 = std::chrono::steady_clock::now();
     engine->advance(sample_steps);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -92,8 +93,7 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
     fmt::print("  sample: {} steps with {} particles in {:.2f} s on {} = {:.3g} particle-steps/s; estimated run time {:.1f} min ({:.2f} h)\n",
                sample_steps, engine->size(), wall, engine->backend(), rate, est / 60, est / 3600);
   }
-  fmt::print("{}\n", warnings ? fmt::format("{} warning(s)", warnings) : std::string("no warnings"));
-  return 0;
+  return finish();
 }
 
 }  // namespace tumbler::app
