@@ -93,9 +93,11 @@ def main():
         if not files:
             continue
         frames = []
+        first = None  # the rotation starts at the first dump (a restart may keep the settling steps)
         for fn in sorted(files, key=lambda s: int(re.findall(r"\d+", s)[-1])):
             step, x, r = read_dump(fn)
-            frames.append((step * dt, *angles(x, r, axis, up, (0, 0, 0))))
+            first = step if first is None else first
+            frames.append(((step - first) * dt, *angles(x, r, axis, up, (0, 0, 0))))
         result[name] = {"series": series(frames)}
     if a.tumbler:
         import h5py
