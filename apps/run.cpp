@@ -265,15 +265,22 @@ int cmd_run(const RunOptions& o) {
   };
   if (guard_on) keep(current_state());
 
-  std::int64_t short_batches = engine->report().short_batches;
-  if (short_batches > 0)
-    log.say(!o.quiet, "insertion at t = {:g} s: the region had room for part of the first batch; {} of {} particles are in, the rest "
-            "follow with the next batches (insertion.every_steps)", engine->time(), engine->report().inserted, engine->report().to_insert);
+  // A batch that found room for only part of itself: say so once per such batch.
+  std::int64_t short_batches = 0;
+  const bool tty = isatty(fileno(stderr)) != 0;
+  auto report_short_batch = [&] {
+    const StepReport& r = engine->report();
+    if (r.short_batches <= short_batches) return;
+    short_batches = r.short_batches;
+    if (!o.quiet && tty) fmt::print(stderr, "\n");
+    log.say(!o.quiet, "insertion at t = {:g} s: the region had room for part of the batch; {} of {} particles are in, the rest "
+            "follow with the next batches (insertion.every_steps)", engine->time(), r.inserted, r.to_insert);
+  };
+  report_short_batch();
   const auto t0 = clock::now();
   auto last_ckpt_wall = t0, last_progress = t0;
   const std::int64_t step0 = engine->step();
   double particle_steps = 0;
-  const bool tty = isatty(fileno(stderr)) != 0;
   const TimeScales ts = time_scales(scene, engine->tables());
 
   while (engine->step() < total_steps) {
@@ -287,12 +294,7 @@ int cmd_run(const RunOptions& o) {
     const std::int64_t done = engine->advance_guarded(chunk);
     particle_steps += double(done) * double(std::max(n_before, engine->size()));
     const StepReport& rep = engine->report();
-    if (rep.short_batches > short_batches) {
-      short_batches = rep.short_batches;
-      if (!o.quiet && tty) fmt::print(stderr, "\n");
-      log.say(!o.quiet, "insertion at t = {:g} s: the region had room for part of the batch; {} of {} particles are in, the rest "
-              "follow with the next batches (insertion.every_steps)", engine->time(), rep.inserted, rep.to_insert);
-    }
+    report_short_batch();
     if (rep.guard.trip != GuardTrip::None) {
       report_unstable(log, scene, o.scene, out, rep.guard, ts, last_good, last_good_path);
       return kExitUnstable;
