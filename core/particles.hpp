@@ -12,16 +12,22 @@
 
 namespace tumbler {
 
+// Positions are stored in double at either precision: a float run computes every contact in
+// coordinates centred on a particle (differences of double positions, then rounded), so its
+// geometry is as accurate 1.6 m from the origin as beside it (docs/stability.md).
+using Position = double;
+
 template <class Real, class ExecSpace>
 struct ParticleStore {
   using execution_space = ExecSpace;
   using memory_space = typename ExecSpace::memory_space;
   using Vec3View = Kokkos::View<Real* [3], memory_space>;
+  using PositionView = Kokkos::View<Position* [3], memory_space>;
   using QuatView = Kokkos::View<Real* [4], memory_space>;
   using IntView = Kokkos::View<int*, memory_space>;
   using IdView = Kokkos::View<std::int64_t*, memory_space>;
 
-  Vec3View x;       // position (m), world frame
+  PositionView x;   // position (m), world frame, in double at either precision
   Vec3View v;       // velocity (m/s)
   Vec3View omega;   // angular velocity (rad/s), world frame
   QuatView q;       // orientation, body -> world

@@ -70,10 +70,12 @@ struct reduction_identity<tumbler::ContactStats<Real>> {
 
 namespace tumbler {
 
-// The data of a list row's owner, loaded once for all its partners.
+// The data of a list row's owner, loaded once for all its partners. Its position stays in double
+// (Position): pair geometry is computed relative to it.
 template <class Real>
 struct OwnerData {
-  Vec3<Real> x, v, w;
+  Vec3<Position> x;
+  Vec3<Real> v, w;
   Real radius, mass;
   int material, shape;
 };
@@ -93,16 +95,22 @@ KOKKOS_INLINE_FUNCTION Real pair_inertia(const SpeciesParams<Real>& a, const Spe
 template <class Real, class Exec>
 struct SphereContact {
   using mem = typename Exec::memory_space;
-  Kokkos::View<const Real* [3], mem> x, v, omega;
+  Kokkos::View<const Position* [3], mem> x;
+  Kokkos::View<const Real* [3], mem> v, omega;
   Kokkos::View<const int*, mem> species;
   Kokkos::View<const SpeciesParams<Real>*, mem> sp;
   Kokkos::View<const PairParams<Real>**, mem> pp;
-  Domain<Real> domain;
+  Domain<Position> domain;
   Real dt;
 
   KOKKOS_INLINE_FUNCTION OwnerData<Real> owner(int i) const {
     const SpeciesParams<Real>& s = sp(species(i));
-    return {load3<Real>(x, i), load3<Real>(v, i), load3<Real>(omega, i), s.radius, s.mass, s.material, s.shape};
+    return {load3<Position>(x, i), load3<Real>(v, i), load3<Real>(omega, i), s.radius, s.mass, s.material, s.shape};
+  }
+  // x_i - x_j (minimum image) in double, then in the kernel's precision: the pair's geometry
+  // relative to its owner i, accurate anywhere in the domain at either precision.
+  KOKKOS_INLINE_FUNCTION Vec3<Real> separation(const OwnerData<Real>& o, int j) const {
+    return Vec3<Real>(domain.separation(o.x, load3<Position>(x, j)));
   }
 
   // Hertz–Mindlin force and torques of a contact with normal n (from j to i) and lever arms to
@@ -159,7 +167,7 @@ struct SphereContact {
   KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(int i, int j, Vec3<Real>& xi) const {
     const OwnerData<Real> o = owner(i);
     const SpeciesParams<Real>& sj = sp(species(j));
-    const Vec3<Real> d = domain.separation(o.x, load3<Real>(x, j));
+    const Vec3<Real> d = separation(o, j);
     const Real dist2 = norm2(d);
     const Real rsum = o.radius + sj.radius;
     if (dist2 >= rsum * rsum) { xi = Vec3<Real>{}; return PairForce<Real>{{}, {}, {}, Real(0), false, 0, 0}; }
@@ -176,7 +184,7 @@ struct SpherePairEval {
   KOKKOS_INLINE_FUNCTION OwnerData<Real> row(int i) const { return c.owner(i); }
   KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(const OwnerData<Real>& o, int i, int j, int k, ContactStats<Real>&) const {
     const SpeciesParams<Real>& sj = c.sp(c.species(j));
-    const Vec3<Real> d = c.domain.separation(o.x, load3<Real>(c.x, j));
+    const Vec3<Real> d = c.separation(o, j);
     const Real dist2 = norm2(d);
     const Real rsum = o.radius + sj.radius;
     if (dist2 >= rsum * rsum) {

@@ -37,4 +37,12 @@ struct Domain {
   }
 };
 
+// The same domain in another precision (positions are double at either precision).
+template <class To, class From>
+KOKKOS_INLINE_FUNCTION Domain<To> domain_cast(const Domain<From>& d) {
+  Domain<To> out;
+  for (int k = 0; k < 3; ++k) out.lo[k] = To(d.lo[k]), out.hi[k] = To(d.hi[k]), out.periodic[k] = d.periodic[k];
+  return out;
+}
+
 }  // namespace tumbler

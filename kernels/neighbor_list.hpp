@@ -12,6 +12,7 @@
 #include <Kokkos_Core.hpp>
 
 #include <cstdint>
+#include <type_traits>
 
 #include "kernels/binning.hpp"
 
@@ -45,9 +46,13 @@ struct PairStencil {
   CellGrid<Real, Exec> g;
   bool half;
 
+  // Distances in the positions' own precision (double positions in a float run).
+  using P = std::remove_const_t<typename XView::value_type>;
+
   template <class F>
   KOKKOS_INLINE_FUNCTION void visit(int i, F& f) const {
-    const Vec3<Real> xi = load3<Real>(x, i);
+    const Domain<P> pd = domain_cast<P>(domain);
+    const Vec3<P> xi = load3<P>(x, i);
     const Real ri = radius_of(i);
     const std::int64_t idi = id(i);
     const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
@@ -67,7 +72,7 @@ struct PairStencil {
             const int j = g.sorted(k);
             if (j == i || (half && id(j) <= idi)) continue;
             const Real cut = ri + radius_of(j) + skin;
-            const Vec3<Real> d = domain.separation(xi, load3<Real>(x, j));
+            const Vec3<Real> d(pd.separation(xi, load3<P>(x, j)));
             if (norm2(d) < cut * cut) f(j);
           }
         }

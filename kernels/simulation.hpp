@@ -103,6 +103,7 @@ class Simulation {
  public:
   using mem = typename Exec::memory_space;
   using Vec3View = Kokkos::View<Real* [3], mem>;
+  using PositionView = typename ParticleStore<Real, Exec>::PositionView;
   static constexpr int kHistoryWidth = HasSQ ? kSqHistoryWidth : 3;
 
   explicit Simulation(const Scene& scene);
@@ -168,12 +169,12 @@ class Simulation {
   Scene scene_;
   ModelTables tables_;
   ParticleStore<Real, Exec> p_;
-  Vec3View x_build_;
+  PositionView x_build_;  // positions at the last list build
   Kokkos::View<Real**, mem> wall_hist_;  // (capacity, 3 * walls)
   Kokkos::View<SpeciesParams<Real>*, mem> species_;
   Kokkos::View<PairParams<Real>**, mem> pairs_;
-  Kokkos::View<PlaneWall<Real>*, mem> planes_;
-  DrumWall<Real> drum_;
+  Kokkos::View<PlaneWall<Position>*, mem> planes_;  // walls in double: contacts see them from each particle
+  DrumWall<Position> drum_;
   bool has_drum_ = false;
   int nplanes_ = 0, nwalls_ = 0;
   Domain<Real> domain_;
@@ -191,6 +192,7 @@ class Simulation {
   Kokkos::View<int*, mem> row_of_id_, match_;
   // Permutation scratch, kept between rebuilds (swapped with the particle arrays).
   Vec3View scratch3_;
+  PositionView scratch_x_;  // float runs only (positions are double)
   typename ParticleStore<Real, Exec>::QuatView scratch4_;
   typename ParticleStore<Real, Exec>::IntView scratch_species_;
   typename ParticleStore<Real, Exec>::IdView scratch_id_;

@@ -577,10 +577,11 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_drum_contact(const Sup
                                                                        const Vec3<Real>& xa, const Quat<Real>& qa,
                                                                        const Vec3<Real>& axis_point,
                                                                        const Vec3<Real>& axis, Real drum_radius,
-                                                                       int iterations = 3) {
+                                                                       int iterations = 3, const Real* centre_excess = nullptr) {
   SqContactResult<Real> out;
   const Vec3<Real> rel = xa - axis_point;
   Vec3<Real> rad = rel - dot(rel, axis) * axis;
+  const Vec3<Real> rad_c = rad;
   const Real rho_c = norm(rad);
   if (rho_c + bounding_radius(sa) <= drum_radius) return out;
   Vec3<Real> e;
@@ -604,7 +605,15 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_drum_contact(const Sup
   }
   out.iterations = iterations;
   out.converged = true;
-  out.overlap = rho - drum_radius;
+  // rho - R = (rho_c - R) + (rho^2 - rho_c^2) / (rho + rho_c): the second term is formed from the
+  // deepest point's offset from the centre (small numbers, precise in float); the first, a
+  // difference of two lengths near R, comes from the caller where it has it in double
+  // (centre_excess), which keeps a float run's mantle gap exact to the rounding of the gap.
+  const Vec3<Real> dp = deep - xa;
+  const Vec3<Real> dp_r = dp - dot(dp, axis) * axis;
+  const Real excess = centre_excess ? *centre_excess : rho_c - drum_radius;
+  const Real sum = rho + rho_c;
+  out.overlap = sum > Real(0) ? excess + (Real(2) * dot(rad_c, dp_r) + norm2(dp_r)) / sum : rho - drum_radius;
   out.contact = out.overlap > Real(0);
   out.normal = -e;
   out.point = deep - (Real(0.5) * out.overlap) * e;

@@ -46,18 +46,18 @@ KOKKOS_INLINE_FUNCTION Real inertia_spread(const SpeciesParams<Real>& s) {
   return lo > Real(0) ? hi / lo : Real(1);
 }
 
-// Hertz–Mindlin force of a superquadric pair the narrow phase found touching (c), for the owner
-// o = i and partner j at xj; updates the spring; carries the solve's Newton counts (flags, iters)
+// Hertz–Mindlin force of a superquadric pair the narrow phase found touching (c, solved with the
+// owner o = i at the origin and partner j at rel = x_j - x_i); updates the spring; carries the solve's Newton counts (flags, iters)
 // into the result and the step's statistics. Shared by both superquadric list evaluators.
 template <class Real, class Exec>
 KOKKOS_INLINE_FUNCTION PairForce<Real> superquadric_pair_force(const SphereContact<Real, Exec>& sphere, const SpeciesParams<Real>& si,
                                                                const SpeciesParams<Real>& sj, const SqContactResult<Real>& c,
-                                                               const OwnerData<Real>& o, const Vec3<Real>& xj, int j, Vec3<Real>& spring,
+                                                               const OwnerData<Real>& o, const Vec3<Real>& rel, int j, Vec3<Real>& spring,
                                                                bool bounding_rule, int flags, int iters, ContactStats<Real>& st) {
   const Real r_eff = bounding_rule ? si.radius * sj.radius / (si.radius + sj.radius) : combine_radii(c.radius_a, c.radius_b);
   const Real m_eff = si.mass * sj.mass / (si.mass + sj.mass);
-  PairForce<Real> out = sphere.contact_force(sphere.pp(si.material, sj.material), c.overlap, r_eff, m_eff, c.normal, c.point - o.x,
-                                             c.point - xj, o.v, o.w, j, spring, pair_inertia(si, sj));
+  PairForce<Real> out = sphere.contact_force(sphere.pp(si.material, sj.material), c.overlap, r_eff, m_eff, c.normal, c.point,
+                                             c.point - rel, o.v, o.w, j, spring, pair_inertia(si, sj));
   const Real smaller = tmin(tmin(tmin(si.a, si.b), si.c), tmin(tmin(sj.a, sj.b), sj.c));
   out.overlap_ratio = c.overlap / smaller;
   out.touching = true;
@@ -83,17 +83,18 @@ struct SphereSqPairEval {
     PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
     const SpeciesParams<Real>& si = sphere.sp(sphere.species(i));
     const SpeciesParams<Real>& sj = sphere.sp(sphere.species(j));
-    const Vec3<Real> xj = o.x - sphere.domain.separation(o.x, load3<Real>(sphere.x, j));
+    const Vec3<Real> rel = -sphere.separation(o, j);  // x_j - x_i; i sits at the origin
+    const Vec3<Real> xi{};
     const Real reach = si.radius + sj.radius;
     auto clear = [&]() {
       if (spring(k, 0) != Real(0) || spring(k, 1) != Real(0) || spring(k, 2) != Real(0)) spring(k, 0) = spring(k, 1) = spring(k, 2) = Real(0);
     };
-    if (norm2(o.x - xj) >= reach * reach) { clear(); return out; }
+    if (norm2(rel) >= reach * reach) { clear(); return out; }
     SqContactResult<Real> c;
     if (si.shape == kSphere) {
-      c = sphere_superquadric_contact(o.x, si.radius, shape_of(sj), xj, load4<Real>(q, j), opt);
+      c = sphere_superquadric_contact(xi, si.radius, shape_of(sj), rel, load4<Real>(q, j), opt);
     } else {
-      c = sphere_superquadric_contact(xj, sj.radius, shape_of(si), o.x, load4<Real>(q, i), opt);
+      c = sphere_superquadric_contact(rel, sj.radius, shape_of(si), xi, load4<Real>(q, i), opt);
       c.normal = -c.normal;  // the solver's normal points from i to j here
       const Real t = c.radius_a; c.radius_a = c.radius_b; c.radius_b = t;
     }
@@ -108,9 +109,9 @@ struct SphereSqPairEval {
     }
     if (!c.contact || !(c.overlap > Real(0))) { clear(); st.count(out); return out; }
     const int flags = out.newton_flags, iters = out.newton_iterations;
-    Vec3<Real> xi{spring(k, 0), spring(k, 1), spring(k, 2)};
-    out = superquadric_pair_force(sphere, si, sj, c, o, xj, j, xi, bounding_rule, flags, iters, st);
-    spring(k, 0) = xi.x; spring(k, 1) = xi.y; spring(k, 2) = xi.z;
+    Vec3<Real> h{spring(k, 0), spring(k, 1), spring(k, 2)};
+    out = superquadric_pair_force(sphere, si, sj, c, o, rel, j, h, bounding_rule, flags, iters, st);
+    spring(k, 0) = h.x; spring(k, 1) = h.y; spring(k, 2) = h.z;
     return out;
   }
 };
@@ -148,10 +149,10 @@ struct SqSqPairEval {
     PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
     const SpeciesParams<Real>& si = sphere.sp(sphere.species(i));
     const SpeciesParams<Real>& sj = sphere.sp(sphere.species(j));
-    const Vec3<Real> xj = o.x - sphere.domain.separation(o.x, load3<Real>(sphere.x, j));
+    const Vec3<Real> rel = -sphere.separation(o, j);  // x_j - x_i; i sits at the origin
     const Real reach = si.radius + sj.radius;
     int s = slot(k);
-    if (norm2(o.x - xj) >= reach * reach) {
+    if (norm2(rel) >= reach * reach) {
       if (s >= 0) release(k, s);
       gap(k, 0) = Real(0);
       return out;
@@ -171,7 +172,7 @@ struct SqSqPairEval {
       w.point_b = Vec3<Real>{pool(s, 6), pool(s, 7), pool(s, 8)};
       w.lambda = pool(s, 9);
     }
-    const SqContactResult<Real> c = superquadric_contact(shape_of(si), o.x, load4<Real>(q, i), shape_of(sj), xj, load4<Real>(q, j), opt, w);
+    const SqContactResult<Real> c = superquadric_contact(shape_of(si), Vec3<Real>{}, load4<Real>(q, i), shape_of(sj), rel, load4<Real>(q, j), opt, w);
     out.newton_iterations = c.iterations;
     out.newton_flags = (c.iterations > 0 ? 1 : 0) | (c.fallback ? 2 : 0);
     const Real rin = tmin(tmin(si.a, si.b), si.c) + tmin(tmin(sj.a, sj.b), sj.c);
@@ -210,7 +211,7 @@ struct SqSqPairEval {
     }
     const int flags = out.newton_flags, iters = out.newton_iterations;
     Vec3<Real> spring = s >= 0 ? Vec3<Real>{pool(s, 0), pool(s, 1), pool(s, 2)} : Vec3<Real>{};
-    out = superquadric_pair_force(sphere, si, sj, c, o, xj, j, spring, bounding_rule, flags, iters, st);
+    out = superquadric_pair_force(sphere, si, sj, c, o, rel, j, spring, bounding_rule, flags, iters, st);
     if (s >= 0) { pool(s, 0) = spring.x; pool(s, 1) = spring.y; pool(s, 2) = spring.z; }
     return out;
   }
@@ -228,7 +229,7 @@ KOKKOS_INLINE_FUNCTION WallTouch<Real> superquadric_plane_touch(const SpeciesPar
   const Vec3<Real> on_wall = c.point - (Real(0.5) * c.overlap) * c.normal;
   if (w.finite) {
     const Vec3<Real> d = on_wall - w.point;
-    if (tabs(dot(d, w.u)) > w.half_u || tabs(dot(d, w.v)) > w.half_v) return t;
+    if (tabs(dot(d, w.u) + w.off_u) > w.half_u || tabs(dot(d, w.v) + w.off_v) > w.half_v) return t;
   }
   t.overlap = c.overlap;
   t.normal = c.normal;
@@ -240,9 +241,9 @@ KOKKOS_INLINE_FUNCTION WallTouch<Real> superquadric_plane_touch(const SpeciesPar
 template <class Real>
 KOKKOS_INLINE_FUNCTION WallTouch<Real> superquadric_mantle_touch(const SpeciesParams<Real>& s, const Vec3<Real>& x,
                                                                  const Quat<Real>& q, const DrumWall<Real>& d, Real& r_eff,
-                                                                 bool bounding_rule = false) {
+                                                                 bool bounding_rule = false, const Real* centre_excess = nullptr) {
   WallTouch<Real> t;
-  const SqContactResult<Real> c = superquadric_drum_contact(shape_of(s), x, q, d.center, d.axis, d.radius);
+  const SqContactResult<Real> c = superquadric_drum_contact(shape_of(s), x, q, d.center, d.axis, d.radius, 3, centre_excess);
   if (!c.contact) return t;
   t.overlap = c.overlap;
   t.normal = c.normal;

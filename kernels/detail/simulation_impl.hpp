@@ -60,18 +60,18 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
 
   // Walls: drum mantle and end plates first (history slots 0..2), then planes.
   nplanes_ = int(scene_.planes.size());
-  planes_ = Kokkos::View<PlaneWall<Real>*, mem>("planes", std::max(1, nplanes_));
+  planes_ = Kokkos::View<PlaneWall<Position>*, mem>("planes", std::max(1, nplanes_));
   auto hpl = Kokkos::create_mirror_view(planes_);
   for (int k = 0; k < nplanes_; ++k) {
     const auto& ps = scene_.planes[k];
-    PlaneWall<Real> w;
-    w.point = detail::to_vec<Real>(ps.point);
-    w.normal = normalized(detail::to_vec<Real>(ps.normal));
+    PlaneWall<Position> w;
+    w.point = detail::to_vec<Position>(ps.point);
+    w.normal = normalized(detail::to_vec<Position>(ps.normal));
     w.finite = ps.finite;
     if (ps.finite) {
-      w.u = normalized(detail::to_vec<Real>(ps.u_axis) - dot(detail::to_vec<Real>(ps.u_axis), w.normal) * w.normal);
+      w.u = normalized(detail::to_vec<Position>(ps.u_axis) - dot(detail::to_vec<Position>(ps.u_axis), w.normal) * w.normal);
       w.v = cross(w.normal, w.u);
-      w.half_u = Real(ps.half_length_u); w.half_v = Real(ps.half_length_v);
+      w.half_u = ps.half_length_u; w.half_v = ps.half_length_v;
     }
     w.material = scene_.material_index(ps.material);
     if (w.material < 0) throw Error(scene_.source_path, "plane '" + ps.name + "' uses unknown material '" + ps.material + "'");
@@ -81,10 +81,10 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   has_drum_ = scene_.drum.enabled;
   if (has_drum_) {
     const auto& d = scene_.drum;
-    drum_.center = detail::to_vec<Real>(d.center);
-    drum_.axis = normalized(detail::to_vec<Real>(d.axis));
-    drum_.radius = Real(d.radius);
-    drum_.half_length = Real(0.5 * d.length);
+    drum_.center = detail::to_vec<Position>(d.center);
+    drum_.axis = normalized(detail::to_vec<Position>(d.axis));
+    drum_.radius = d.radius;
+    drum_.half_length = 0.5 * d.length;
     drum_.end_plates = d.end_plates;
     drum_.mantle_material = scene_.material_index(d.mantle_material);
     drum_.end_material = scene_.material_index(d.end_material);
@@ -148,7 +148,7 @@ void Simulation<Real, Exec, HasSQ>::ensure_capacity(std::size_t n) {
   // New Views, contents copied (resizing a default-constructed View is not portable across
   // Kokkos View implementations).
   const std::size_t old = x_build_.extent(0);
-  Vec3View xb("x_build", p_.capacity);
+  typename ParticleStore<Real, Exec>::PositionView xb("x_build", p_.capacity);
   if (old > 0) Kokkos::deep_copy(Kokkos::subview(xb, std::make_pair(std::size_t(0), old), Kokkos::ALL()), x_build_);
   x_build_ = xb;
   const std::size_t wcols = std::size_t(std::max(1, 3 * nwalls_));
@@ -180,7 +180,7 @@ void Simulation<Real, Exec, HasSQ>::append_particles(const std::vector<PlacedPar
   for (std::size_t k = 0; k < placed.size(); ++k) {
     const std::size_t i = n0 + k;
     for (int d = 0; d < 3; ++d) {
-      hx(i, d) = Real(placed[k].x[d]); hv(i, d) = Real(vel[k][d]); hw(i, d) = 0; hf(i, d) = 0; ht(i, d) = 0;
+      hx(i, d) = placed[k].x[d]; hv(i, d) = Real(vel[k][d]); hw(i, d) = 0; hf(i, d) = 0; ht(i, d) = 0;
     }
     hq(i, 0) = 1; hq(i, 1) = 0; hq(i, 2) = 0; hq(i, 3) = 0;
     hs(i) = placed[k].species;
@@ -281,10 +281,12 @@ template <class Real>
 KOKKOS_INLINE_FUNCTION Vec3<Real> half_kicked(const Vec3<Real>& v, const Vec3<Real>& f, Real inv_mass, Real half) {
   return v + (half * inv_mass) * f;
 }
+// The drift in double (Position) at either precision: x + dt v with a float x would move a particle
+// by whole float ulps (not at all while |v| dt < ulp(|x|) / 2).
 template <class Real>
-KOKKOS_INLINE_FUNCTION Vec3<Real> drift_position(const Vec3<Real>& x, const Vec3<Real>& v, const Vec3<Real>& f, Real inv_mass, Real dt,
-                                                 Real half) {
-  return x + dt * half_kicked(v, f, inv_mass, half);
+KOKKOS_INLINE_FUNCTION Vec3<Position> drift_position(const Vec3<Position>& x, const Vec3<Real>& v, const Vec3<Real>& f, Real inv_mass,
+                                                     Real dt, Real half) {
+  return x + Vec3<Position>(dt * half_kicked(v, f, inv_mass, half));
 }
 
 struct BoundingRadius {};
@@ -322,16 +324,23 @@ void Simulation<Real, Exec, HasSQ>::permute_particles(int n) {
   // moved: initial_integrate() has cleared them and compute_forces() sums them anew.
   auto perm = grid_.sorted;
   detail::ensure_rows(scratch3_, p_.capacity, "perm3");
-  auto permute3 = [&](Vec3View& v) {
-    auto tmp = scratch3_;
+  auto permute3 = [&](auto& v, auto& scratch) {
+    auto tmp = scratch;
     auto src = v;
     Kokkos::parallel_for("tumbler::permute3", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
       const int s = perm(i);
       tmp(i, 0) = src(s, 0); tmp(i, 1) = src(s, 1); tmp(i, 2) = src(s, 2);
     });
-    std::swap(v, scratch3_);
+    std::swap(v, scratch);
   };
-  permute3(p_.x); permute3(p_.v); permute3(p_.omega);
+  // Positions are double at either precision: a float run keeps a scratch of their own.
+  if constexpr (std::is_same_v<PositionView, Vec3View>) {
+    permute3(p_.x, scratch3_);
+  } else {
+    detail::ensure_rows(scratch_x_, p_.capacity, "permx");
+    permute3(p_.x, scratch_x_);
+  }
+  permute3(p_.v, scratch3_); permute3(p_.omega, scratch3_);
   detail::ensure_rows(scratch4_, p_.capacity, "perm4");
   detail::ensure_rows(scratch_species_, p_.capacity, "perms");
   detail::ensure_rows(scratch_id_, p_.capacity, "permi");
@@ -370,9 +379,9 @@ void Simulation<Real, Exec, HasSQ>::rebuild() {
   // Periodic directions: map positions back into the box.
   if (domain_.any_periodic()) {
     auto x = p_.x;
-    const Domain<Real> dom = domain_;
+    const Domain<Position> dom = domain_cast<Position>(domain_);
     Kokkos::parallel_for("tumbler::wrap", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
-      store3(x, i, dom.wrap(load3<Real>(x, i)));
+      store3(x, i, dom.wrap(load3<Position>(x, i)));
     });
   }
   bin_particles(p_.x, n, cell_size_, domain_, grid_);
@@ -437,7 +446,7 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
   }
   forces_zeroed_ = false;
   acc_.ncopies = 0;
-  const SphereContact<Real, Exec> sc{p_.x, p_.v, p_.omega, p_.species, species_, pairs_, domain_, dt_};
+  const SphereContact<Real, Exec> sc{p_.x, p_.v, p_.omega, p_.species, species_, pairs_, domain_cast<Position>(domain_), dt_};
   acc_.rows(lists_[0], SpherePairEval<Real, Exec>{sc, spring_[0].values}, p_.f, p_.torque, pair_stats_[0]);
   if constexpr (HasSQ) {
     const bool bounding = scene_.numerics.curvature == CurvatureRule::Bounding;
@@ -453,8 +462,8 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
   // displacement the next drift will reach (the rebuild test).
   auto x = p_.x; auto v = p_.v; auto w = p_.omega; auto f = p_.f; auto t = p_.torque; auto q = p_.q; auto xb = x_build_;
   auto species = p_.species; auto sp = species_; auto pp = pairs_; auto planes = planes_; auto wh = wall_hist_;
-  const DrumWall<Real> drum = drum_;
-  const Domain<Real> dom = domain_;
+  const DrumWall<Position> drum = drum_;
+  const Domain<Position> dom = domain_cast<Position>(domain_);
   const bool has_drum = has_drum_;
   const int nplanes = nplanes_;
   const Real omega_d = Real(drum_omega_now_);
@@ -468,7 +477,9 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
       "tumbler::walls_and_kick", Kokkos::RangePolicy<Exec>(0, n),
       KOKKOS_LAMBDA(int i, detail::KickStats<Real>& st) {
         const SpeciesParams<Real>& s = sp(species(i));
-        const Vec3<Real> xi = load3<Real>(x, i), vi = load3<Real>(v, i), wi = load3<Real>(w, i);
+        // Wall contacts are computed with the particle at the origin (walls.hpp, "seen from").
+        const Vec3<Position> xp = load3<Position>(x, i);
+        const Vec3<Real> xi{}, vi = load3<Real>(v, i), wi = load3<Real>(w, i);
         Vec3<Real> fi = load3<Real>(f, i) + s.mass * g;
         Vec3<Real> ti = load3<Real>(t, i);
         for (int c = 0; c < ncopies; ++c) {
@@ -497,20 +508,28 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
         };
         if (has_drum) {
           // nvcc: an extended lambda must not first-capture a variable (drum) inside if constexpr.
+          const DrumWall<Real> dr = drum_seen_from<Real>(drum, xp);
           WallTouch<Real> m;
-          if (!sq) m = sphere_mantle(xi, s.radius, drum);
-          if constexpr (HasSQ) { if (sq) m = superquadric_mantle_touch(s, xi, qi, drum, r_eff, bounding_rule); }
-          const Vec3<Real> drum_w = omega_d * drum.axis;
-          apply(m, 0, drum.mantle_material, m.overlap > Real(0) ? drum_velocity(drum, omega_d, m.point) : Vec3<Real>{}, drum_w);
-          if (drum.end_plates) {
+          if (!sq) m = touch_seen_from<Real>(sphere_mantle(xp, Position(s.radius), drum), xp);
+          if constexpr (HasSQ) {
+            if (sq) {
+              // The centre's distance beyond the mantle radius, in double (superquadric_drum_contact).
+              const Vec3<Position> rel = xp - drum.center;
+              const Real excess = Real(norm(rel - dot(rel, drum.axis) * drum.axis) - drum.radius);
+              m = superquadric_mantle_touch(s, xi, qi, dr, r_eff, bounding_rule, &excess);
+            }
+          }
+          const Vec3<Real> drum_w = omega_d * dr.axis;
+          apply(m, 0, dr.mantle_material, m.overlap > Real(0) ? drum_velocity(dr, omega_d, m.point) : Vec3<Real>{}, drum_w);
+          if (dr.end_plates) {
             for (int e = 0; e < 2; ++e) {
-              const WallTouch<Real> pt = plane_touch(drum_end_plate(drum, e));
-              apply(pt, 1 + e, drum.end_material, pt.overlap > Real(0) ? drum_velocity(drum, omega_d, pt.point) : Vec3<Real>{}, drum_w);
+              const WallTouch<Real> pt = plane_touch(end_plate_seen_from<Real>(drum, e, xp));
+              apply(pt, 1 + e, dr.end_material, pt.overlap > Real(0) ? drum_velocity(dr, omega_d, pt.point) : Vec3<Real>{}, drum_w);
             }
           }
         }
         for (int k = 0; k < nplanes; ++k) {
-          const WallTouch<Real> pt = plane_touch(planes(k));
+          const WallTouch<Real> pt = plane_touch(plane_seen_from<Real>(planes(k), xp));
           apply(pt, (has_drum ? 3 : 0) + k, planes(k).material, Vec3<Real>{}, Vec3<Real>{});
         }
         store3(f, i, fi);
@@ -536,7 +555,7 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
           }
         }
         // The next initial_integrate() moves x by dt (v + dt/2 f / m): the same expression.
-        const Real d2 = norm2(dom.separation(drift_position(xi, vn, fi, s.inv_mass, dt, half), load3<Real>(xb, i)));
+        const Real d2 = Real(norm2(dom.separation(drift_position(xp, vn, fi, s.inv_mass, dt, half), load3<Position>(xb, i))));
         if (d2 > st.disp2) st.disp2 = d2;
       },
       Kokkos::Sum<detail::KickStats<Real>, mem>(kick_stats_));
@@ -589,15 +608,15 @@ void Simulation<Real, Exec, HasSQ>::predict_rebuild() {
   const int n = int(p_.size);
   auto x = p_.x; auto v = p_.v; auto f = p_.f; auto xb = x_build_;
   auto species = p_.species; auto sp = species_;
-  const Domain<Real> dom = domain_;
+  const Domain<Position> dom = domain_cast<Position>(domain_);
   const Real dt = dt_, half = Real(0.5) * dt_;
   Real m2 = 0;
   Kokkos::parallel_reduce(
       "tumbler::predict_rebuild", Kokkos::RangePolicy<Exec>(0, n),
       KOKKOS_LAMBDA(int i, Real& m) {
         const Real inv_mass = sp(species(i)).inv_mass;
-        const Real d2 = norm2(dom.separation(drift_position(load3<Real>(x, i), load3<Real>(v, i), load3<Real>(f, i), inv_mass, dt, half),
-                                             load3<Real>(xb, i)));
+        const Real d2 = Real(norm2(dom.separation(drift_position(load3<Position>(x, i), load3<Real>(v, i), load3<Real>(f, i), inv_mass, dt, half),
+                                                  load3<Position>(xb, i))));
         if (d2 > m) m = d2;
       },
       Kokkos::Max<Real>(m2));
@@ -669,7 +688,7 @@ void Simulation<Real, Exec, HasSQ>::initial_integrate() {
         const Vec3<Real> fi = load3<Real>(f, i);
         const Vec3<Real> vn = half_kicked(load3<Real>(v, i), fi, s.inv_mass, half);
         store3(v, i, vn);
-        store3(x, i, load3<Real>(x, i) + dt * vn);
+        store3(x, i, load3<Position>(x, i) + Vec3<Position>(dt * vn));
         const Vec3<Real> ti = load3<Real>(t, i);
         if (HasSQ && s.shape == kSuperquadric) {
           // Half-kick of L, then the NO_SQUISH free-rotor step over dt (kernels/rigid_rotation.hpp).
@@ -868,8 +887,8 @@ void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
   auto xb = Kokkos::create_mirror_view(x_build_);
   for (std::size_t i = 0; i < n; ++i) {
     for (int d = 0; d < 3; ++d) {
-      x(i, d) = Real(s.particles.x(i, d)); v(i, d) = Real(s.particles.v(i, d)); w(i, d) = Real(s.particles.omega(i, d));
-      f(i, d) = Real(s.forces[3 * i + d]); t(i, d) = Real(s.torques[3 * i + d]); xb(i, d) = Real(s.build_positions[3 * i + d]);
+      x(i, d) = s.particles.x(i, d); v(i, d) = Real(s.particles.v(i, d)); w(i, d) = Real(s.particles.omega(i, d));
+      f(i, d) = Real(s.forces[3 * i + d]); t(i, d) = Real(s.torques[3 * i + d]); xb(i, d) = s.build_positions[3 * i + d];
     }
     for (int d = 0; d < 4; ++d) q(i, d) = Real(s.particles.q(i, d));
     sp(i) = s.particles.species(i);

@@ -33,6 +33,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <type_traits>
 #include <cstdio>
 #include <string>
 
@@ -69,7 +70,7 @@ Rebound oblique(double theta_deg, double e, double mu) {
   sim.add_particle(0, {0, 0, kRadius + 2 * vn * kDt}, {vt, 0, -vn});
   sim.setup();
   auto get = [&](const auto& view, int d) {
-    Real val;
+    typename std::decay_t<decltype(view)>::non_const_value_type val;  // positions are double at either precision
     Kokkos::deep_copy(val, Kokkos::subview(view, 0, d));
     return double(val);
   };

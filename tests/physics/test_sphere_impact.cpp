@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <cstdio>
 
 #include "backends.hpp"
@@ -88,7 +89,7 @@ Measured pair_impact(double e, double r1, double r2, double v, double dt) {
   sim.add_particle(1, {r2 + 0.5 * gap, 0, 0}, {-v * m1 / (m1 + m2), 0, 0});
   sim.setup();
   auto x = [&](int i, const auto& view) {
-    Real val;
+    typename std::decay_t<decltype(view)>::non_const_value_type val;  // positions: double at either precision
     Kokkos::deep_copy(val, Kokkos::subview(view, i, 0));
     return double(val);
   };
@@ -108,7 +109,7 @@ Measured wall_impact(double e, double r, double v, double dt) {
   sim.add_particle(0, {0, 0, r + 3 * v * dt}, {0, 0, -v});
   sim.setup();
   auto z = [&](const auto& view) {
-    Real val;
+    typename std::decay_t<decltype(view)>::non_const_value_type val;  // positions: double at either precision
     Kokkos::deep_copy(val, Kokkos::subview(view, 0, 2));
     return double(val);
   };

@@ -32,7 +32,8 @@ DropResult<Real, Exec> drop(double restitution, double h0, double dt, double v0 
   double v_in = 0, v_out = 0, apex = -1, prev_v = 0;
   bool touched = false, left = false;
   auto z_and_v = [&] {
-    Real z, vz;
+    Position z;  // positions are double at either precision
+    Real vz;
     Kokkos::deep_copy(z, Kokkos::subview(sim.particles().x, 0, 2));
     Kokkos::deep_copy(vz, Kokkos::subview(sim.particles().v, 0, 2));
     return std::pair<double, double>(z, vz);

@@ -352,38 +352,38 @@ TYPED_TEST(StabilityDynamics, SizeRatioFiveToOneNeighbourList) {
 
 // ------------------------------------------------------------------ float far from the origin
 
-// Float stores absolute positions: at |x| ~ 1 m a coordinate is rounded to ulp/2 = 6e-8 m, at
-// 0.07 m (a drum around the origin) to 3.7e-9 m. Three measurements, float against double:
+// Positions are double at either precision and every contact is computed relative to a particle
+// (core/particles.hpp, walls.hpp "seen from"), so a float run's geometry does not depend on where
+// in the domain it is. Float against double, near the origin and far from it (|x| = 1.4-1.7 m, the
+// far end of the thesis's 1.6 m Run B drum):
 //  (a) the contact force of two 1 mm spheres with a prescribed overlap delta = 1e-4, 1e-3, 1e-2 r,
-//      the pair placed near the origin or at (1.0, 0.6, 0.8) m, against Hertz 4/3 Y* sqrt(R*)
-//      delta^{3/2}. The overlap is computed from rounded positions: its error is bounded by one ulp
-//      of the coordinates (each centre off by <= ulp/2 along the normal) plus the rounding of
-//      r1 + r2 - d, so the relative force error is bounded by 1.5 (ulp(|x|) + ulp(2r)) / delta.
-//      Pass: double error < 1e-6 everywhere; float error below that bound (nothing worse than the
-//      rounding of the positions).
-//  (b) a sphere resting on a plane under gravity (E = 1e7 Pa: the static overlap is 0.59 µm),
-//      near the origin and at (1, 1, 1) m, dt = 1 µs: the time-averaged overlap over the last
-//      2000 of 4000 steps (e = 0.1; settled after ~1500) against the Hertz static overlap
-//      (m g = 4/3 Y* sqrt(R) delta^{3/2}). Pass: double within 0.1% at both places; float within
-//      3% near the origin (measured -1.5%: the same position rounding as (c), at ulp 1e-10 m). At 1 m float is far off (measured -88%: the sphere hovers mostly out of
-//      contact) for the reason shown by (c); asserted only finite and below the double value.
-//  (c) a free particle at 1 cm/s, dt = 1e-6 s: displacement per step 1e-8 m. The position update
-//      x + v dt rounds to the float grid, so each step moves by a whole number of ulps: at 1 m
-//      (ulp 1.2e-7 m) it does not move at all; at 0.07 m (ulp 7.5e-9 m) it moves one ulp per step,
-//      25% slow. Asserted to be within the rounding bound (error per step <= ulp/2). In (b) at 1 m
-//      the resting sphere cannot move until |v| dt > ulp/2, i.e. |v| > 0.06 m/s: it falls frozen in
-//      place, then moves in 1-ulp jumps, and never settles into the 5-ulp static overlap.
-// The conclusion, in docs/stability.md: float is fine for contact forces when the overlap is large
-// against the position ulp, but velocity Verlet in absolute float coordinates cannot move a
-// particle by less than half an ulp per step, so slow particles creep at the wrong speed (or not at
-// all) far from the origin: keep the scene near the origin, or use double.
-TYPED_TEST(StabilityDynamicsDouble, FloatFarFromOrigin) {
+//      against Hertz 4/3 Y* sqrt(R*) delta^{3/2}. The pair's separation is formed in double and
+//      rounded once, so the float overlap error is the rounding of |d| ~ 2r (ulp(2r) / 2) and of
+//      r1 + r2 - |d|: relative force error <= 1.5 ulp(2r) / delta + 1e-5 (float arithmetic),
+//      wherever the pair is. (With absolute float positions it was 1.5 ulp(|x|) / delta: 0.31 at
+//      1e-4 r, 1 m from the origin.) Pass: double < 1e-6, float below that bound at every place.
+//  (b) a sphere resting on a plane under gravity (E = 1e7 Pa: the static overlap is 0.59 um),
+//      near the origin and at (1, 1, 1) m, dt = 1 us, e = 0.1: the time-averaged overlap over the
+//      last 2000 of 4000 steps against the Hertz static overlap. Pass: double and float within
+//      1e-3 at both places (float measured within 1e-4: the overlap is 5000 float ulps of r).
+//  (c) a free particle at 1 cm/s, dt = 1e-6 s, 1000 steps (1e-8 m a step, below half a float ulp
+//      at 1 m): the drift is added in double, so it moves the distance v t to the rounding of
+//      v dt in float (relative 6e-8 a step). Pass: within 1e-6 relative at 0.07 and 1 m.
+//  (d) at the far end of a drum 1.6 m long (R = 0.1 m, axis y, centred on the origin): a sphere
+//      pressed into the end plate at y = 0.8 m, one pressed into the mantle there, and two
+//      ellipsoids (thesis prolates 3 x 6 x 3 mm) pressed together beside them, each at overlap
+//      1e-2 of its smallest size, and an ellipsoid on each wall; float's force against double's (the
+//      physics is checked against theory elsewhere). Pass: spheres < 3e-5 relative (measured 1.2e-5;
+//      the target for float anywhere in the domain is 1e-4), an ellipsoid on a wall < 1e-4; the
+//      ellipsoid pair's far error within 2x its near-origin error + 1e-5 (the float Newton
+//      tolerance, 2e-5 of the size, sets an ellipsoid's float error wherever it is).
+TYPED_TEST(StabilityDynamicsDouble, FloatKeepsItsGeometryFarFromTheOrigin) {
   using E = typename TypeParam::execution_space;
   const double r = 1e-3, youngs = 1e7;
   const double ystar = effective_youngs(youngs, kNu, youngs, kNu);
-  const double ulp1 = std::ldexp(1.0, -23), ulp2r = std::ldexp(1.0, -23 - 9);  // ulp of [1, 2) and of [2, 4) mm
+  const double ulp2r = std::ldexp(1.0, -23 - 9);  // ulp of [2, 4) mm
   // (a) pair force.
-  for (const Vec3<double> origin : {Vec3<double>{0.0011, 0.0013, 0.0007}, Vec3<double>{1.0, 0.6, 0.8}}) {
+  for (const Vec3<double> origin : {Vec3<double>{0.0011, 0.0013, 0.0007}, Vec3<double>{1.0, 0.6, 0.8}, Vec3<double>{0.05, 0.79, -0.06}}) {
     for (double frac : {1e-4, 1e-3, 1e-2}) {
       const double delta = frac * r;
       const Vec3<double> n = normalized(Vec3<double>{0.3, -0.5, 0.8});
@@ -410,8 +410,7 @@ TYPED_TEST(StabilityDynamicsDouble, FloatFarFromOrigin) {
           err[1] = std::fabs(force(sim) / hertz - 1);
         }
       }
-      const double ulp = norm(origin) > 0.5 ? ulp1 : std::ldexp(1.0, -23 - 9);
-      const double bound = 1.5 * (ulp + ulp2r) / delta + 1e-5;
+      const double bound = 1.5 * ulp2r / delta + 1e-5;
       std::printf("[measured] %s pair force at |x| = %.3g m, delta = %.0e r: relative error double %.1e, float %.1e "
                   "(rounding bound %.1e)\n",
                   test::backend_name<E>(), norm(origin), frac, err[0], err[1], bound);
@@ -423,7 +422,7 @@ TYPED_TEST(StabilityDynamicsDouble, FloatFarFromOrigin) {
   const double m = sphere_mass(r), g = 9.81;
   const double static_overlap = std::pow(m * g / (4.0 / 3.0 * ystar * std::sqrt(r)), 2.0 / 3.0);
   for (const Vec3<double> origin : {Vec3<double>{0, 0, 0}, Vec3<double>{1, 1, 1}}) {
-    double mean[2];
+    double mean[2] = {0, 0};
     bool finite = true;
     for (int prec = 0; prec < 2; ++prec) {
       Scene s = test::basic_scene(youngs, 0.1, 0.5, 1e-6);
@@ -453,16 +452,13 @@ TYPED_TEST(StabilityDynamicsDouble, FloatFarFromOrigin) {
         mean[1] = run(sim);
       }
     }
-    const bool far = norm(origin) > 0.5;
-    const double ulp = far ? ulp1 : std::ldexp(1.0, -23 - 9);
     const double e0 = mean[0] / static_overlap - 1, e1 = mean[1] / static_overlap - 1;
     std::printf("[measured] %s resting sphere at |x| = %.3g m: mean overlap double %.4g m, float %.4g m (Hertz %.4g): "
-                "double %+.2e, float %+.2e relative (position ulp %.1e m = %.2f of the overlap)\n",
-                test::backend_name<E>(), norm(origin), mean[0], mean[1], static_overlap, e0, e1, ulp, ulp / static_overlap);
+                "double %+.2e, float %+.2e relative\n",
+                test::backend_name<E>(), norm(origin), mean[0], mean[1], static_overlap, e0, e1);
     EXPECT_TRUE(finite);
     EXPECT_LT(std::fabs(e0), 1e-3);
-    if (!far) EXPECT_LT(std::fabs(e1), 3e-2);
-    else EXPECT_LT(mean[1], mean[0]);
+    EXPECT_LT(std::fabs(e1), 1e-3);
   }
   // (c) slow free flight.
   for (double x0 : {0.07, 1.0}) {
@@ -475,12 +471,68 @@ TYPED_TEST(StabilityDynamicsDouble, FloatFarFromOrigin) {
     const double start = sim.host_particles().x(0, 0);
     sim.advance(1000);
     const double moved = sim.host_particles().x(0, 0) - start, expected = 1000 * 0.01 * 1e-6;
-    const double ulp = std::ldexp(1.0, std::ilogb(x0) - 23);
-    std::printf("[measured] %s float free flight at x = %g m, v = 1 cm/s, dt = 1 us, 1000 steps: moved %.3e m of %.3e "
-                "(%+.0f%%), position ulp %.2e m\n",
-                test::backend_name<E>(), x0, moved, expected, 100 * (moved / expected - 1), ulp);
-    EXPECT_LE(std::fabs(moved - expected), 1000 * 0.5 * ulp + 1e-12);
+    std::printf("[measured] %s float free flight at x = %g m, v = 1 cm/s, dt = 1 us, 1000 steps: moved %.6e m of %.6e "
+                "(%+.1e relative)\n",
+                test::backend_name<E>(), x0, moved, expected, moved / expected - 1);
+    EXPECT_LT(std::fabs(moved / expected - 1), 1e-6);
   }
+  // (d) the far end of a 1.6 m drum.
+  const double R = 0.1, half_length = 0.8;
+  const double ea = 3e-3, eb = 6e-3;  // prolate semi-axes (a = c = 3 mm, b = 6 mm)
+  auto drum_scene = [&]() {
+    Scene s = test::basic_scene(youngs, 0.5, 0.5, 1e-6);
+    s.simulation.gravity = {0, 0, 0};
+    s.numerics.sort_particles = false;
+    s.drum.enabled = true;
+    s.drum.radius = R;
+    s.drum.length = 2 * half_length;
+    s.drum.mantle_material = s.drum.end_material = "glass";
+    s.species.push_back(test::sphere_species("a", r));
+    s.species.push_back(test::superquadric_species("p", ea, eb, ea));
+    return s;
+  };
+  // Each case: particles placed, the force on particle 0 read after setup().
+  struct Case { const char* name; std::vector<std::pair<int, Vec3<double>>> parts; };
+  auto ellipsoid_pair = [&](const Vec3<double>& c) {
+    // Side by side along x (the short axes face each other), pressed by 1e-2 a.
+    return std::vector<std::pair<int, Vec3<double>>>{{1, c}, {1, c + Vec3<double>{2 * ea - 1e-2 * ea, 0, 0}}};
+  };
+  const Vec3<double> near{0.0013, 0.0021, -0.0017}, far{0.011, 0.77, -0.052};
+  const std::vector<Case> cases = {
+      {"sphere on the end plate", {{0, Vec3<double>{0.02, half_length - r + 1e-2 * r, -0.03}}}},
+      {"sphere on the mantle", {{0, Vec3<double>{0, half_length - 0.05, -(R - r + 1e-2 * r)}}}},
+      {"ellipsoid on the end plate", {{1, Vec3<double>{0.02, half_length - eb + 1e-2 * ea, -0.03}}}},
+      {"ellipsoid on the mantle", {{1, Vec3<double>{0, half_length - 0.05, -(R - ea + 1e-2 * ea)}}}},
+      {"ellipsoid pair near the origin", ellipsoid_pair(near)},
+      {"ellipsoid pair at the far end", ellipsoid_pair(far)},
+  };
+  double ell_err[2] = {0, 0};
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    double fmag[2];
+    for (int prec = 0; prec < 2; ++prec) {
+      auto force = [&](auto& sim) {
+        for (const auto& [sp, x] : cases[c].parts) sim.add_particle(sp, x, {0, 0, 0});
+        sim.setup();
+        auto f = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim.particles().f);
+        return std::sqrt(double(f(0, 0)) * f(0, 0) + double(f(0, 1)) * f(0, 1) + double(f(0, 2)) * f(0, 2));
+      };
+      if (prec == 0) {
+        Simulation<double, E, true> sim(drum_scene());
+        fmag[0] = force(sim);
+      } else {
+        Simulation<float, E, true> sim(drum_scene());
+        fmag[1] = force(sim);
+      }
+    }
+    const double err = std::fabs(fmag[1] / fmag[0] - 1);
+    std::printf("[measured] %s 1.6 m drum, %s: force double %.6e N, float %.6e N, relative difference %.1e\n",
+                test::backend_name<E>(), cases[c].name, fmag[0], fmag[1], err);
+    EXPECT_GT(fmag[0], 0.0) << cases[c].name;
+    if (c < 2) EXPECT_LT(err, 3e-5) << cases[c].name;  // measured 1.2e-5 and 7e-6
+    else if (c < 4) EXPECT_LT(err, 1e-4) << cases[c].name;
+    else ell_err[c - 4] = err;
+  }
+  EXPECT_LT(ell_err[1], 2 * ell_err[0] + 1e-5);
 }
 
 // ------------------------------------------------------------------ long closed elastic system
