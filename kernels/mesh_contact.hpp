@@ -148,6 +148,15 @@ KOKKOS_INLINE_FUNCTION bool beyond(Real s, const Vec3<Real>& m, bool owner) {
   return !owner;
 }
 
+// Whether c lies ahead of an edge's end a along the edge e = b − a (along = dot(c − a, e));
+// the vertex test at a is its negation. A tie moves c by the tie direction, as `beyond` does,
+// so every exact zero is decided as for the one point c + ε·tie.
+template <class Real>
+KOKKOS_INLINE_FUNCTION bool ahead(Real along, const Vec3<Real>& e) {
+  if (along != Real(0)) return along > Real(0);
+  return dot(tie_direction<Real>(), e) > Real(0);
+}
+
 template <class Real>
 KOKKOS_INLINE_FUNCTION MeshContact<Real> touch(const Vec3<Real>& c, Real r, const Vec3<Real>& p,
                                                const Vec3<Real>& fallback_normal, TriangleFeature f) {
@@ -195,7 +204,8 @@ KOKKOS_INLINE_FUNCTION MeshContact<Real> mesh_triangle_contact(const MeshTriangl
     const Vec3<Real> ab = b - a;
     const bool a_claims = (t.flags & (MeshFlag::vertex_claims << k)) != 0;
     const bool b_claims = (t.flags & (MeshFlag::vertex_claims << ((k + 1) % 3))) != 0;
-    if ((a_claims && !(dot(c - a, ab) > Real(0))) || (b_claims && !(dot(c - b, a - b) > Real(0)))) inside_face = false;
+    if ((a_claims && !detail::ahead(dot(c - a, ab), ab)) || (b_claims && !detail::ahead(dot(c - b, a - b), a - b)))
+      inside_face = false;
   }
   if (inside_face) {
     MeshContact<Real> f;
@@ -220,7 +230,7 @@ KOKKOS_INLINE_FUNCTION MeshContact<Real> mesh_triangle_contact(const MeshTriangl
     }
     const Vec3<Real> ab = b - a;
     const Real ta = dot(c - a, ab);
-    if (!(ta > Real(0)) || !(dot(c - b, a - b) > Real(0))) continue;
+    if (!detail::ahead(ta, ab) || !detail::ahead(dot(c - b, a - b), a - b)) continue;
     return detail::touch(c, r, a + (ta / dot(ab, ab)) * ab, t.normal, triangle_edge(k));
   }
 
@@ -232,8 +242,10 @@ KOKKOS_INLINE_FUNCTION MeshContact<Real> mesh_triangle_contact(const MeshTriangl
     if (norm2(cv) >= r * r) continue;
     bool before_all = true;
     const int id = t.vertex_id[j];
-    for (int i = vertex_edges.begin(id); i < vertex_edges.end(id) && before_all; ++i)
-      before_all = dot(cv, vertex_edges.vector(i)) <= Real(0);
+    for (int i = vertex_edges.begin(id); i < vertex_edges.end(id) && before_all; ++i) {
+      const Vec3<Real> e = vertex_edges.vector(i);
+      before_all = !detail::ahead(dot(cv, e), e);
+    }
     if (before_all) return detail::touch(c, r, v, t.normal, triangle_vertex(j));
   }
   return none;
