@@ -25,10 +25,13 @@
 //    incident edge have one (a flat or concave fan has no point whose nearest feature is the
 //    vertex alone); the vertex's owner (its smallest incident triangle index) reports it. The
 //    same expressions evaluate the edge-extent and vertex tests, so they are exact complements.
-// Ties (a centre exactly on a shared plane) go to the side a fixed generic direction points to
-// (symbolic perturbation), then to the owner. Reference: C. Ericson, Real-Time Collision
-// Detection (2005), §5.1.5 for the closest point; the feature-region idea as in the "Voronoi
-// region" methods for DEM walls (e.g. Hu et al., Powder Technol. 2013).
+// Ties (a centre exactly on a shared plane, or exactly level with an edge's end) are decided as
+// for the centre moved by ε along a fixed generic direction (symbolic perturbation), then by the
+// owner. Known limits: a centre within round-off of a vertex's normal line on a tilted flat fan
+// may still get 0 or 2 contacts; near a concave edge the two faces' pushes are continuous while
+// the overlap stays below reach · sin(bend); non-manifold edges count once per triangle.
+// References: C. Ericson, Real-Time Collision Detection (2005), §5.1.5 (closest point); the
+// Voronoi regions of a polyhedron's features as in B. Mirtich's V-Clip (ACM TOG 17, 1998).
 #pragma once
 
 #include "core/vec3.hpp"
