@@ -88,10 +88,10 @@ TYPED_TEST(SpherePlane, RestitutionMatchesInput) {
 
 // A sphere at rest on the floor sits at the Hertz static overlap m g = 4/3 Y* sqrt(R) δ^{3/2}.
 // Measured: double within 1.5e-11 of Hertz (after 40 ms the damped oscillation has decayed to
-// round-off; 1e-8 would still catch a force error of 1.5e-8 of the weight); float
-// −0.44% (the 0.59 µm overlap is ~5000 ulps of a 1 mm coordinate, and the position update
-// x + v dt rounds to that grid, so the sphere settles where the rounding lets it, see
-// test_stability_dynamics.cpp). Tolerances 1e-8 (double) and 1.5% (float, 3.4x).
+// round-off; 1e-8 would still catch a force error of 1.5e-8 of the weight); float −2.6e-5
+// (positions are double and the gap to the plane is formed in double, so what is left is
+// float's rounding of the force balance; with float positions it was −0.44%, the overlap being
+// ~5000 ulps of a 1 mm coordinate). Tolerances 1e-8 (double) and 1e-4 (float, 3.8x).
 TYPED_TEST(SpherePlane, StaticOverlapIsHertz) {
   using R = typename TypeParam::real_type;
   using E = typename TypeParam::execution_space;
@@ -108,7 +108,7 @@ TYPED_TEST(SpherePlane, StaticOverlapIsHertz) {
   const double delta = std::pow(m * 9.81 / (4.0 / 3.0 * ystar * std::sqrt(radius)), 2.0 / 3.0);
   const double measured = radius - sim.host_particles().x(0, 2);
   std::printf("[measured] static overlap %.9g m, Hertz %.9g m (relative error %.2e)\n", measured, delta, (measured - delta) / delta);
-  EXPECT_NEAR(measured, delta, (sizeof(R) == 8 ? 1e-8 : 1.5e-2) * delta) << "static overlap " << measured << " vs Hertz " << delta;
+  EXPECT_NEAR(measured, delta, (sizeof(R) == 8 ? 1e-8 : 1e-4) * delta) << "static overlap " << measured << " vs Hertz " << delta;
 }
 
 }  // namespace
