@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <type_traits>
 #include <utility>
 
 namespace tumbler {
@@ -316,6 +317,18 @@ template <class V>
 void ensure_rows(V& v, std::size_t n, std::size_t cols, const char* label) {
   if (v.extent(0) < n || v.extent(1) != cols) v = V(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)), n, cols);
 }
+// v's first n rows in the order perm (v(i) = old v(perm(i))), through scratch, which is swapped in.
+// A function, not a lambda: nvcc takes no device lambda inside a generic lambda.
+template <class Exec, class V, class Perm>
+void permute_rows3(V& v, V& scratch, const Perm& perm, int n) {
+  auto tmp = scratch;
+  auto src = v;
+  Kokkos::parallel_for("tumbler::permute3", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+    const int s = perm(i);
+    tmp(i, 0) = src(s, 0); tmp(i, 1) = src(s, 1); tmp(i, 2) = src(s, 2);
+  });
+  std::swap(v, scratch);
+}
 }  // namespace detail
 
 template <class Real, class Exec, bool HasSQ>
@@ -324,23 +337,15 @@ void Simulation<Real, Exec, HasSQ>::permute_particles(int n) {
   // moved: initial_integrate() has cleared them and compute_forces() sums them anew.
   auto perm = grid_.sorted;
   detail::ensure_rows(scratch3_, p_.capacity, "perm3");
-  auto permute3 = [&](auto& v, auto& scratch) {
-    auto tmp = scratch;
-    auto src = v;
-    Kokkos::parallel_for("tumbler::permute3", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
-      const int s = perm(i);
-      tmp(i, 0) = src(s, 0); tmp(i, 1) = src(s, 1); tmp(i, 2) = src(s, 2);
-    });
-    std::swap(v, scratch);
-  };
   // Positions are double at either precision: a float run keeps a scratch of their own.
   if constexpr (std::is_same_v<PositionView, Vec3View>) {
-    permute3(p_.x, scratch3_);
+    detail::permute_rows3<Exec>(p_.x, scratch3_, perm, n);
   } else {
     detail::ensure_rows(scratch_x_, p_.capacity, "permx");
-    permute3(p_.x, scratch_x_);
+    detail::permute_rows3<Exec>(p_.x, scratch_x_, perm, n);
   }
-  permute3(p_.v, scratch3_); permute3(p_.omega, scratch3_);
+  detail::permute_rows3<Exec>(p_.v, scratch3_, perm, n);
+  detail::permute_rows3<Exec>(p_.omega, scratch3_, perm, n);
   detail::ensure_rows(scratch4_, p_.capacity, "perm4");
   detail::ensure_rows(scratch_species_, p_.capacity, "perms");
   detail::ensure_rows(scratch_id_, p_.capacity, "permi");
