@@ -65,6 +65,16 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
                scene.drum.angular_velocity != 0 ? 2 * M_PI / std::fabs(scene.drum.angular_velocity) : 0.0, scene.drum.start_time,
                drum_fill_fraction(scene, t, counts));
   }
+  for (const MeshSpec& m : scene.meshes) {
+    std::string motion = "at rest";
+    if (m.motion == MeshSpec::Motion::Rotation)
+      motion = fmt::format("turning at {:.4g} rad/s about ({:g}, {:g}, {:g}) through ({:g}, {:g}, {:g}) from t = {:g} s", m.angular_velocity,
+                           m.axis[0], m.axis[1], m.axis[2], m.point[0], m.point[1], m.point[2], m.start_time);
+    if (m.motion == MeshSpec::Motion::Translation)
+      motion = fmt::format("moving at ({:g}, {:g}, {:g}) m/s from t = {:g} s", m.velocity[0], m.velocity[1], m.velocity[2], m.start_time);
+    fmt::print("  mesh wall '{}': {} triangles, {} vertices from {}, material {}, {}\n", m.name, m.triangles.size(), m.vertices.size(),
+               m.path, m.material, motion);
+  }
   const TimeScales ts = time_scales(scene, t);
   const double dt = scene.simulation.dt;
   fmt::print("  Rayleigh time {:.4g} s (species {}); dt = {:.3g} s is {:.3f} T_R\n", ts.rayleigh, ts.rayleigh_species, dt, dt / ts.rayleigh);

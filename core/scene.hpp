@@ -74,6 +74,30 @@ struct DrumSpec {
   double start_time = 0;        // rotation starts here (s); before it the drum is at rest
 };
 
+// A triangle-mesh wall ([[wall.mesh]]): an STL surface placed at load time, optionally moving
+// rigidly. The reader loads the file; the engine packs and bins the triangles.
+struct MeshSpec {
+  enum class Motion { None, Rotation, Translation };
+  std::string name;
+  std::string file;                 // as written in the scene
+  std::string path;                 // resolved against the scene file's folder
+  std::string material;
+  double scale = 1.0;               // file units -> m
+  Vec3d offset{0, 0, 0};            // load-time placement: x -> R (scale x) + offset
+  Vec3d rotation_axis{0, 0, 1};     // unit
+  double rotation_angle = 0;        // rad (angle_deg in the file)
+  Motion motion = Motion::None;
+  Vec3d axis{0, 1, 0};              // rotation: unit axis through `point`
+  Vec3d point{0, 0, 0};             // rotation: a point on the axis (m)
+  double angular_velocity = 0;      // rotation: rad/s about +axis
+  Vec3d velocity{0, 0, 0};          // translation (m/s)
+  double start_time = 0;            // the motion starts here (s); before it the mesh is at rest
+  // The placed surface (m), filled by the reader (or by code that builds a scene): vertex order
+  // gives the outward normal (right-hand rule) pointing towards the particles.
+  std::vector<Vec3d> vertices;
+  std::vector<std::array<int, 3>> triangles;
+};
+
 struct RegionSpec {
   enum class Kind { Box, Cylinder } kind = Kind::Box;
   Vec3d lo{0, 0, 0}, hi{0, 0, 0};          // box
@@ -152,6 +176,7 @@ struct Scene {
   std::vector<SpeciesSpec> species;
   std::vector<PlaneSpec> planes;
   DrumSpec drum;
+  std::vector<MeshSpec> meshes;
   InsertionSpec insertion;
   OutputSpec output;
   CheckpointSpec checkpoint;

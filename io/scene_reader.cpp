@@ -20,6 +20,7 @@
 
 #include "core/error.hpp"
 #include "io/initial_state.hpp"
+#include "io/stl_mesh.hpp"
 
 namespace tumbler::io {
 namespace {
@@ -715,6 +716,104 @@ std::string folder_of(const std::string& file) {
   return cut == std::string::npos ? std::string() : file.substr(0, cut + 1);
 }
 
+// [[wall.mesh]]: an STL surface, placed at load time (scale, then rotation, then offset) and
+// optionally moving rigidly. The file is read here, so a missing or bad file is a scene error
+// and the reader's warnings (degenerate facets, open edges) become scene warnings.
+void read_meshes(const Section& wall, Scene& sc) {
+  const auto tabs = wall.tables("mesh");
+  for (std::size_t i = 0; i < tabs.size(); ++i) {
+    const std::string path = fmt::format("wall.mesh[{}]", i);
+    Section s(wall.ctx(), *tabs[i], path,
+              {"name", "file", "material", "scale", "offset", "rotation", "motion", "axis", "point", "period", "rpm",
+               "angular_velocity", "start_time", "velocity"});
+    MeshSpec m;
+    m.name = s.has("name") ? s.name("name", "a unique, non-empty wall name") : fmt::format("mesh{}", i);
+    for (const auto& o : sc.meshes)
+      s.require(o.name != m.name, "name", "duplicate mesh name", "a unique name per [[wall.mesh]]");
+    for (const auto& o : sc.planes)
+      s.require(o.name != m.name, "name", "the name of a [[wall.plane]] too", "a name no other wall uses");
+    m.file = s.name("file", "the path of an STL file (ASCII or binary), relative to the scene file");
+    m.path = m.file[0] == '/' ? m.file : folder_of(sc.source_path) + m.file;
+    m.material = material_ref(s, "material", sc);
+    m.scale = s.real("scale", m.scale, gt(0), "file units to m");
+    m.offset = s.vec3("offset", m.offset, "m");
+    if (const toml::table* rt = s.table("rotation")) {
+      const Section r(s.ctx(), *rt, path + ".rotation", {"axis", "angle_deg"});
+      if (!r.has("axis")) r.missing("axis", "3 numbers, not all zero: the axis of the load-time rotation");
+      m.rotation_axis = r.direction("axis", m.rotation_axis);
+      m.rotation_angle = r.req_real("angle_deg", any_real(), "degrees") * kPi / 180;
+    }
+
+    const int motion = s.choice("motion", 0, {"none", "rotation", "translation"});
+    m.motion = motion == 1 ? MeshSpec::Motion::Rotation : motion == 2 ? MeshSpec::Motion::Translation : MeshSpec::Motion::None;
+    const char* rotation_keys[] = {"axis", "point", "period", "rpm", "angular_velocity"};
+    if (motion != 1)
+      for (const char* k : rotation_keys)
+        s.require(!s.has(k), k, std::string(k) + " is only used with motion = \"rotation\"",
+                  "motion = \"rotation\" with axis, point and one of period, rpm or angular_velocity");
+    if (motion != 2)
+      s.require(!s.has("velocity"), "velocity", "velocity is only used with motion = \"translation\"",
+                "motion = \"translation\" with velocity");
+    if (motion == 0)
+      s.require(!s.has("start_time"), "start_time", "start_time is only used by a moving mesh",
+                "motion = \"rotation\" or \"translation\", or drop start_time");
+    if (motion == 1) {
+      if (!s.has("axis")) s.missing("axis", "3 numbers, not all zero: the rotation axis (right-hand rule)");
+      m.axis = s.direction("axis", m.axis);
+      m.point = s.vec3("point", m.point, "m");
+      const char* speed_keys[] = {"period", "rpm", "angular_velocity"};
+      std::vector<std::string> given;
+      for (const char* k : speed_keys)
+        if (s.has(k)) given.push_back(k);
+      const std::string valid = "exactly one of period (s, > 0), rpm (turns per minute) or angular_velocity (rad/s)";
+      if (given.empty()) throw Error(s.ctx().where(path + ".period", s.line()), "the mesh's rotation speed is missing", valid);
+      if (given.size() > 1) s.fail(given[1], "the rotation speed is given twice (" + join(given, " and ") + ")", valid);
+      if (given[0] == "period")
+        m.angular_velocity = 2 * kPi / s.req_real("period", gt(0), "s");
+      else if (given[0] == "rpm")
+        m.angular_velocity = s.req_real("rpm", any_real(), "turns per minute") * 2 * kPi / 60;
+      else
+        m.angular_velocity = s.req_real("angular_velocity", any_real(), "rad/s");
+      s.require(std::isfinite(m.angular_velocity), given[0], "gives an angular velocity too large to represent", valid);
+    }
+    if (motion == 2) {
+      if (!s.has("velocity")) s.missing("velocity", "3 numbers: the mesh's velocity (m/s)");
+      m.velocity = s.vec3("velocity", m.velocity, "m/s");
+    }
+    m.start_time = s.real("start_time", m.start_time, ge(0), "s");
+
+    // The file: its own errors name it and the problem; say which scene key led to it.
+    TriangleMesh mesh;
+    StlOptions opt;
+    opt.scale = m.scale;
+    try {
+      mesh = load_stl(m.path, opt);
+      MeshTransform t;
+      t.rotation = rotation_from_axis_angle({m.rotation_axis[0], m.rotation_axis[1], m.rotation_axis[2]}, m.rotation_angle);
+      t.offset = {m.offset[0], m.offset[1], m.offset[2]};
+      transform_mesh(mesh, t);
+    } catch (const Error& e) {
+      throw Error(s.ctx().where(s.key_path("file"), line_of(s.node("file"))),
+                  e.where().empty() ? e.problem() : e.where() + ": " + e.problem(),
+                  e.valid().empty() ? "a readable ASCII or binary STL file" : e.valid());
+    }
+    for (const auto& w : mesh.warnings) sc.warnings.push_back(fmt::format("{} (\"{}\"): {}", path, m.name, w));
+    m.vertices.reserve(mesh.vertices.size());
+    for (const auto& v : mesh.vertices) m.vertices.push_back({v.x, v.y, v.z});
+    m.triangles = mesh.triangles;
+    sc.meshes.push_back(std::move(m));
+  }
+  // Superquadrics against triangles are not implemented: say so here, not at the first contact.
+  if (!sc.meshes.empty())
+    for (std::size_t k = 0; k < sc.species.size(); ++k)
+      if (sc.species[k].shape == ShapeKind::Superquadric)
+        throw Error(wall.ctx().where(fmt::format("species[{}].shape", k), 0),
+                    fmt::format("species \"{}\" is a superquadric, but mesh walls ([[wall.mesh]] \"{}\") support sphere "
+                                "species only in this version",
+                                sc.species[k].name, sc.meshes[0].name),
+                    "sphere species with [[wall.mesh]]; superquadrics with planes and the drum");
+}
+
 void read_initial_state_spec(const Section& root, Scene& sc) {
   const toml::table* t = root.table("initial_state");
   if (!t) return;
@@ -875,9 +974,10 @@ Scene parse_scene(const std::string& text, const std::string& source_name) {
   read_interactions(top, sc);
   read_species(top, sc);
   if (const toml::table* w = top.table("wall")) {
-    const Section wall(ctx, *w, "wall", {"plane", "drum"});
+    const Section wall(ctx, *w, "wall", {"plane", "drum", "mesh"});
     read_planes(wall, sc);
     read_drum(wall, sc);
+    read_meshes(wall, sc);
   }
   read_insertion(top, sc);
   read_output(top, sc);

@@ -1,6 +1,7 @@
 // The stability guard's speed scale (kernels/simulation.hpp, guard_reference_speed).
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "kernels/simulation.hpp"
 
@@ -31,6 +32,18 @@ double guard_reference_speed(const Scene& s, double time) {
   double v = norm(s.insertion.velocity);
   for (const ParticleSpec& p : s.particles) v = std::max(v, norm(p.velocity));  // given particles
   if (s.drum.enabled) v += std::fabs(s.drum.angular_velocity) * s.drum.radius;
+  // A moving mesh: its fastest point (rotation: the vertex furthest from the axis).
+  std::vector<double> mesh_reach(s.meshes.size(), 0.0);
+  for (std::size_t m = 0; m < s.meshes.size(); ++m) {
+    const MeshSpec& ms = s.meshes[m];
+    for (const Vec3d& x : ms.vertices) {
+      const Vec3d rel{x[0] - ms.point[0], x[1] - ms.point[1], x[2] - ms.point[2]};
+      const double along = dot(rel, ms.axis);
+      mesh_reach[m] = std::max(mesh_reach[m], std::sqrt(std::max(0.0, dot(rel, rel) - along * along)));
+    }
+    if (ms.motion == MeshSpec::Motion::Rotation) v += std::fabs(ms.angular_velocity) * mesh_reach[m];
+    if (ms.motion == MeshSpec::Motion::Translation) v += norm(ms.velocity);
+  }
   if (g <= 0) return v;
   const Vec3d up{-s.simulation.gravity[0] / g, -s.simulation.gravity[1] / g, -s.simulation.gravity[2] / g};
   Span h;
@@ -67,6 +80,11 @@ double guard_reference_speed(const Scene& s, double time) {
     } else if (nn > 0 && std::fabs(dot(p.normal, up)) > 0.999 * nn) {
       h.point(dot(p.point, up));  // a level floor or ceiling
     }
+  }
+  for (std::size_t m = 0; m < s.meshes.size(); ++m) {
+    const MeshSpec& ms = s.meshes[m];
+    for (const Vec3d& x : ms.vertices) h.point(dot(x, up));
+    if (ms.motion == MeshSpec::Motion::Rotation) h.cylinder(ms.point, ms.axis, mesh_reach[m], 0.0, up);  // as it turns
   }
   for (const ParticleSpec& p : s.particles) h.point(dot(p.position, up));
   const double height = h.empty() ? 0.0 : h.hi - h.lo;

@@ -19,6 +19,7 @@
 #include "kernels/contact_kernel.hpp"
 #include "kernels/force_accumulation.hpp"
 #include "kernels/insertion.hpp"
+#include "kernels/mesh_wall.hpp"
 #include "kernels/neighbor_list.hpp"
 #include "kernels/rigid_rotation.hpp"
 #include "kernels/step_stats.hpp"
@@ -131,6 +132,7 @@ class Simulation {
   const Scene& scene() const { return scene_; }
   ParticleStore<Real, Exec>& particles() { return p_; }
   Real skin() const { return skin_; }
+  const MeshWallSet<mem>& mesh_walls() const { return meshes_; }
   Real cell_size() const { return cell_size_; }
 
   // Replace the open domain by one with periodic directions (tests, periodic boxes).
@@ -176,7 +178,8 @@ class Simulation {
   Kokkos::View<PlaneWall<Position>*, mem> planes_;  // walls in double: contacts see them from each particle
   DrumWall<Position> drum_;
   bool has_drum_ = false;
-  int nplanes_ = 0, nwalls_ = 0;
+  MeshWallSet<mem> meshes_;  // triangle-mesh walls (wall slots after the planes)
+  int nplanes_ = 0, nmeshes_ = 0, nwalls_ = 0;
   Domain<Real> domain_;
   CellGrid<Real, Exec> grid_;
   // Typed lists (0: sphere–sphere, 1: sphere–superquadric, 2: superquadric–superquadric) and

@@ -41,6 +41,9 @@ foreach(layer core shapes kernels physics io analysis apps)
   endforeach()
 endforeach()
 
+# Mesh-wall physics reads the STL files it writes with io::load_stl.
+target_link_libraries(test_mesh_wall PRIVATE tumbler_io)
+
 # After every discovered test: OpenMP tests take both processors (see processors.cmake.in).
 configure_file(processors.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/processors.cmake @ONLY)
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/processors.cmake)

@@ -91,7 +91,19 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
     if (drum_.mantle_material < 0 || drum_.end_material < 0)
       throw Error(scene_.source_path, "drum uses an unknown material ('" + d.mantle_material + "', '" + d.end_material + "')");
   }
-  nwalls_ = (has_drum_ ? 3 : 0) + nplanes_;
+  // Mesh walls (slots after the planes). Spheres only in this version: the superquadric face
+  // contact against a triangle is not implemented, and silently skipping it would let such
+  // particles pass through the mesh.
+  nmeshes_ = int(scene_.meshes.size());
+  if (nmeshes_ > 0) {
+    for (std::size_t k = 0; k < ns; ++k)
+      if (tables_.species[k].shape == kSuperquadric)
+        throw Error(scene_.source_path + " wall.mesh '" + scene_.meshes[0].name + "'",
+                    "species '" + tables_.species_names[k] + "' is a superquadric; mesh walls support sphere species only",
+                    "sphere species with [[wall.mesh]], or planes and the drum for superquadrics");
+    meshes_ = build_mesh_walls<mem>(scene_, double(max_bounding_radius_ + skin_));
+  }
+  nwalls_ = (has_drum_ ? 3 : 0) + nplanes_ + nmeshes_;
   sq_options_.max_iterations = scene_.numerics.newton_max_iterations;
   // Float cannot resolve tolerances below ~1e-5 of the size (docs/superquadric_contact.md).
   sq_options_.tolerance = Real(sizeof(Real) == 8 ? scene_.numerics.newton_tolerance : std::max(scene_.numerics.newton_tolerance, 2e-5));
@@ -466,6 +478,11 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
   const Domain<Position> dom = domain_cast<Position>(domain_);
   const bool has_drum = has_drum_;
   const int nplanes = nplanes_;
+  const int nmeshes = nmeshes_, mesh_slot0 = (has_drum_ ? 3 : 0) + nplanes_;
+  auto mwalls = meshes_.walls; auto mtris = meshes_.triangles;
+  auto mcell_off = meshes_.cell_offsets; auto mcell_tris = meshes_.cell_triangles;
+  const MeshVertexEdges<double, mem> medges = meshes_.vertex_edges;
+  const double now = time_;
   const Real omega_d = Real(drum_omega_now_);
   const Vec3<Real> g = gravity_;
   const Real dt = dt_, half = Real(0.5) * dt_;
@@ -490,6 +507,12 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
         const bool bounding_rule = bounding;  // captured here, outside if constexpr (nvcc)
         const Quat<Real> qi = sq ? load4<Real>(q, i) : Quat<Real>{};
         Real r_eff = s.radius;
+        // One wall contact with spring h (updated in place).
+        auto add_wall_force = [&](const WallTouch<Real>& touch, int material, const Vec3<Real>& wall_v, const Vec3<Real>& wall_w,
+                                  Vec3<Real>& h) {
+          const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, wall_w, r_eff, s.mass, pp(s.material, material), h, dt, min_inertia(s));
+          if (r.touching) { fi += r.force_i; ti += r.torque_i; st.wall(touch.overlap / tmin(tmin(s.a, s.b), s.c), i); }
+        };
         auto apply = [&](const WallTouch<Real>& touch, int slot, int material, const Vec3<Real>& wall_v, const Vec3<Real>& wall_w) {
           if (!(touch.overlap > Real(0))) {
             // Not touching this wall: clear its spring once, and leave it alone after that.
@@ -498,9 +521,8 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
             return;
           }
           Vec3<Real> h{wh(i, 3 * slot), wh(i, 3 * slot + 1), wh(i, 3 * slot + 2)};
-          const PairForce<Real> r = wall_force(touch, xi, vi, wi, wall_v, wall_w, r_eff, s.mass, pp(s.material, material), h, dt, min_inertia(s));
+          add_wall_force(touch, material, wall_v, wall_w, h);
           wh(i, 3 * slot) = h.x; wh(i, 3 * slot + 1) = h.y; wh(i, 3 * slot + 2) = h.z;
-          if (r.touching) { fi += r.force_i; ti += r.torque_i; st.wall(touch.overlap / tmin(tmin(s.a, s.b), s.c), i); }
         };
         auto plane_touch = [&](const PlaneWall<Real>& pw) {
           if constexpr (HasSQ) { if (sq) return superquadric_plane_touch(s, xi, qi, pw, r_eff, bounding_rule); }
@@ -531,6 +553,41 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
         for (int k = 0; k < nplanes; ++k) {
           const WallTouch<Real> pt = plane_touch(plane_seen_from<Real>(planes(k), xp));
           apply(pt, (has_drum ? 3 : 0) + k, planes(k).material, Vec3<Real>{}, Vec3<Real>{});
+        }
+        // Mesh walls (kernels/mesh_wall.hpp): the particle in the mesh's body frame, the triangles
+        // of its cell, each contact turned back to the world frame relative to the particle. One
+        // spring per mesh: the deepest contact carries it (so it follows the particle from
+        // triangle to triangle); a second contact with the same mesh (a concave corner) is
+        // evaluated without history.
+        for (int m = 0; m < nmeshes; ++m) {
+          const MeshWall mw = mwalls(m);
+          const MeshPose pose = mesh_pose(mw, now);
+          const Vec3<Position> xbody = mesh_to_body(mw, pose, xp);
+          const int cell = sq ? -1 : mw.cell_of(xbody);
+          const Vec3<Real> mesh_w(pose.omega);
+          WallTouch<Real> best;
+          Vec3<Real> best_v;
+          if (cell >= 0) {
+            for (int c = mcell_off(cell); c < mcell_off(cell + 1); ++c) {
+              const MeshContact<Position> mc = mesh_triangle_contact(mtris(mcell_tris(c)), medges, xbody, Position(s.radius));
+              if (!(mc.overlap > Position(0))) continue;
+              const Vec3<Position> arm = mesh_direction_to_world(mw, pose, mc.point - xbody);
+              WallTouch<Real> tw;
+              tw.overlap = Real(mc.overlap);
+              tw.normal = Vec3<Real>(mesh_direction_to_world(mw, pose, mc.normal));
+              tw.point = Vec3<Real>(arm);
+              Vec3<Real> vw(mesh_point_velocity(pose.velocity, pose.omega, mw.pivot, xp + arm));
+              if (tw.overlap > best.overlap) {
+                const WallTouch<Real> tt = best; best = tw; tw = tt;
+                const Vec3<Real> tv = best_v; best_v = vw; vw = tv;
+              }
+              if (tw.overlap > Real(0)) {
+                Vec3<Real> fresh{};
+                add_wall_force(tw, mw.material, vw, mesh_w, fresh);
+              }
+            }
+          }
+          apply(best, mesh_slot0 + m, mw.material, best_v, mesh_w);
         }
         store3(f, i, fi);
         store3(t, i, ti);
