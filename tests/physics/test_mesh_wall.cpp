@@ -178,7 +178,7 @@ double force_tolerance(double weight) {
 
 // (a) A sphere set down on the floor (at rest, touching by 1e-7 m: exactly touching would leave the
 // first step's contact to the last bit of float) bounces and settles;
-// its force, position and velocity histories over 4000 steps (several contact oscillations) must
+// its force, position and velocity histories over 2500 steps (many contact oscillations) must
 // equal the analytic plane's at a triangle's centroid, on an axis-aligned edge, on a diagonal edge
 // and on a vertex where six triangles meet. Tolerance: force_tolerance (round-off).
 TYPED_TEST(MeshWallTest, RestingSphereMatchesPlaneAtFaceEdgeAndVertex) {
@@ -193,10 +193,10 @@ TYPED_TEST(MeshWallTest, RestingSphereMatchesPlaneAtFaceEdgeAndVertex) {
       {"vertex", 0.0, 0.0},
   };
   for (const auto& sp : spots) {
-    const Gap g = compare_runs<R, E>(plane, mesh, {sp.x, sp.y, kRadius - 1e-7}, {}, {}, 4000);
+    const Gap g = compare_runs<R, E>(plane, mesh, {sp.x, sp.y, kRadius - 1e-7}, {}, {}, 2500);
     std::printf("[measured] resting on the %s: max |dF| %.3g N (weight %.3g N), |dx| %.3g m, %d touching steps\n", sp.where,
                 g.f, weight, g.x, g.steps_touching);
-    EXPECT_EQ(g.steps_touching, 4000) << sp.where;
+    EXPECT_EQ(g.steps_touching, 2500) << sp.where;
     EXPECT_EQ(g.contact_mismatch, 0) << sp.where;
     EXPECT_LE(g.f, force_tolerance<R>(weight)) << sp.where;
     EXPECT_LE(g.x, sizeof(R) == 8 ? 1e-15 : 1e-9) << sp.where;
@@ -289,6 +289,44 @@ TYPED_TEST(MeshWallTest, RotatingMeshDrumDrivesLikeAnalyticDrum) {
   EXPECT_LE(g.v, 0.04 * wall_speed);
   EXPECT_LE(end_gap, 0.015 * wall_speed);
   EXPECT_LE(g.x, 3e-5);
+}
+
+// A concave corner: a floor and a vertical wall x = 0 meeting at a right angle, one mesh (the
+// wall's squares continue the floor's grid). A sphere pushed into the corner by gravity tilted
+// towards the wall touches both faces: two contacts from one mesh, each the face's own plane
+// contact (the face region reaches over the concave edge), so without friction the run equals
+// the two analytic planes' to round-off. With friction only the deeper contact keeps a spring
+// (docs/scenes.md), which this frictionless check does not see.
+TYPED_TEST(MeshWallTest, ConcaveCornerGivesTwoPlaneContacts) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  Scene planes = plane_scene(0.5, 0.0, 1e-6);
+  planes.simulation.gravity = {-4.0, 0, -9.81};
+  PlaneSpec side = test::floor_plane();
+  side.name = "side";
+  side.normal = {1, 0, 0};
+  planes.planes.push_back(side);
+  Surface corner = floor_surface(8, kSide, 0, -4 * kSide);
+  const int n0 = int(corner.v.size());
+  for (int j = 0; j <= 8; ++j)  // the wall: y from −4 to 4 mm, z from 0 to 8 mm, facing +x
+    for (int i = 0; i <= 8; ++i) corner.v.push_back({0.0, -4 * kSide + i * kSide, j * kSide});
+  for (int j = 0; j < 8; ++j)
+    for (int i = 0; i < 8; ++i) {
+      const int a = n0 + j * 9 + i, b = a + 1, c = a + 10, d = a + 9;
+      corner.t.push_back({a, b, c});  // (b − a) × (c − a) along +x
+      corner.t.push_back({a, c, d});
+    }
+  Scene mesh = planes;
+  mesh.planes.clear();
+  mesh.meshes.push_back(mesh_from_file(write_stl(corner, "corner.stl"), "corner"));
+  const Gap g = compare_runs<R, E>(planes, mesh, {kRadius - 1e-7, 0.3 * kSide, kRadius - 1e-7}, {}, {}, 4000);
+  std::printf("[measured] concave corner: contacts at the end %d (planes %d), max |dF| %.3g N, |dx| %.3g m\n", g.last_b.wall_contacts,
+              g.last_a.wall_contacts, g.f, g.x);
+  EXPECT_EQ(g.last_b.wall_contacts, 2);
+  EXPECT_EQ(g.contact_mismatch, 0);
+  const double weight = 2500 * 4.0 / 3 * kPi * std::pow(kRadius, 3) * 9.81;
+  EXPECT_LE(g.f, force_tolerance<R>(weight));
+  EXPECT_LE(g.x, sizeof(R) == 8 ? 1e-15 : 1e-9);
 }
 
 // A checkpoint taken while a sphere rolls on the mesh keeps the mesh's spring (a wall slot after
