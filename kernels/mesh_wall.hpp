@@ -18,7 +18,6 @@
 #pragma once
 
 #include <Kokkos_Core.hpp>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -39,7 +38,7 @@ struct MeshWall {
   Vec3<double> origin;  // the grid's low corner, body frame (m)
   double inv_cell = 0;  // 1 / cell edge (1/m)
   int dims[3] = {0, 0, 0};
-  int cell_base = 0;    // its first cell in MeshWallSet::cell_offsets
+  int cell_base = 0;  // its first cell in MeshWallSet::cell_offsets
   int material = 0;
   int motion = still;
   Vec3<double> axis{0, 0, 1}, pivot, velocity;  // rotation: unit axis through pivot; translation: velocity
@@ -94,7 +93,8 @@ KOKKOS_INLINE_FUNCTION Vec3<double> mesh_to_body(const MeshWall& m, const MeshPo
 }
 
 // A body-frame direction or difference of points -> world frame.
-KOKKOS_INLINE_FUNCTION Vec3<double> mesh_direction_to_world(const MeshWall& m, const MeshPose& p, const Vec3<double>& d) {
+KOKKOS_INLINE_FUNCTION Vec3<double> mesh_direction_to_world(const MeshWall& m, const MeshPose& p,
+                                                            const Vec3<double>& d) {
   if (m.motion != MeshWall::rotating || (p.sin_a == 0.0 && p.cos_a == 1.0)) return d;
   return rotate_about(m.axis, p.cos_a, p.sin_a, d);
 }
@@ -114,7 +114,8 @@ struct MeshWallSet {
 // Packs and bins the scene's meshes (host work, once). reach: the growth of each triangle's box
 // (m); max_cells: a mesh's grid is coarsened until it has at most this many cells.
 template <class MemorySpace>
-MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach, std::int64_t max_cells = std::int64_t(1) << 21) {
+MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach,
+                                          std::int64_t max_cells = std::int64_t(1) << 21) {
   MeshWallSet<MemorySpace> set;
   set.count = int(scene.meshes.size());
   std::vector<MeshWall> walls;
@@ -127,7 +128,7 @@ MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach, std:
     MeshWall w;
     w.material = scene.material_index(ms.material);
     if (w.material < 0) throw Error(where, "uses unknown material '" + ms.material + "'");
-    w.motion = ms.motion == MeshSpec::Motion::Rotation ? MeshWall::rotating
+    w.motion = ms.motion == MeshSpec::Motion::Rotation      ? MeshWall::rotating
                : ms.motion == MeshSpec::Motion::Translation ? MeshWall::translating
                                                             : MeshWall::still;
     w.axis = normalized(Vec3<double>{ms.axis[0], ms.axis[1], ms.axis[2]});
@@ -140,7 +141,10 @@ MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach, std:
     Vec3<double> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
     for (std::size_t i = 0; i < v.size(); ++i) {
       v[i] = {ms.vertices[i][0], ms.vertices[i][1], ms.vertices[i][2]};
-      for (int d = 0; d < 3; ++d) { lo[d] = std::min(lo[d], v[i][d]); hi[d] = std::max(hi[d], v[i][d]); }
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], v[i][d]);
+        hi[d] = std::max(hi[d], v[i][d]);
+      }
     }
     for (const auto& t : ms.triangles)
       for (int k : t)
@@ -151,7 +155,8 @@ MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach, std:
     double cell = std::max(2.0 * reach, 1e-12 * std::max(1.0, norm(hi - lo)));
     std::int64_t n[3];
     auto size_grid = [&] {
-      for (int d = 0; d < 3; ++d) n[d] = std::max<std::int64_t>(1, std::int64_t(std::ceil((hi[d] - lo[d] + 2 * reach) / cell)));
+      for (int d = 0; d < 3; ++d)
+        n[d] = std::max<std::int64_t>(1, std::int64_t(std::ceil((hi[d] - lo[d] + 2 * reach) / cell)));
     };
     size_grid();
     while (n[0] * n[1] * n[2] > max_cells) {
@@ -178,7 +183,8 @@ MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach, std:
       }
       for (int z = c0[2]; z <= c1[2]; ++z)
         for (int y = c0[1]; y <= c1[1]; ++y)
-          for (int x = c0[0]; x <= c1[0]; ++x) in_cell[std::size_t((z * w.dims[1] + y) * w.dims[0] + x)].push_back(tri_base + int(t));
+          for (int x = c0[0]; x <= c1[0]; ++x)
+            in_cell[std::size_t((z * w.dims[1] + y) * w.dims[0] + x)].push_back(tri_base + int(t));
       for (int k = 0; k < 3; ++k) m.vertex_id[k] += vertex_base;
       tris.push_back(m);
     }
@@ -186,7 +192,8 @@ MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach, std:
       cell_tris.insert(cell_tris.end(), l.begin(), l.end());
       cell_offsets.push_back(int(cell_tris.size()));
     }
-    for (std::size_t i = 1; i < packed.vertex_offsets.size(); ++i) vertex_offsets.push_back(edge_base + packed.vertex_offsets[i]);
+    for (std::size_t i = 1; i < packed.vertex_offsets.size(); ++i)
+      vertex_offsets.push_back(edge_base + packed.vertex_offsets[i]);
     edge_vectors.insert(edge_vectors.end(), packed.vertex_edge_vectors.begin(), packed.vertex_edge_vectors.end());
     walls.push_back(w);
     set.total_cells += ncell;

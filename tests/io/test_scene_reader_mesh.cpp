@@ -78,14 +78,16 @@ TEST(SceneReaderMesh, ReadsPlacementMotionAndWarnings) {
   EXPECT_NEAR(m.vertices[1][2], 0.5, 1e-15);
   // One open triangle: the reader's open-edge warning, named by the scene key.
   bool warned = false;
-  for (const auto& w : s.warnings) warned = warned || (w.find("wall.mesh[0]") != std::string::npos && w.find("open") != std::string::npos);
+  for (const auto& w : s.warnings)
+    warned = warned || (w.find("wall.mesh[0]") != std::string::npos && w.find("open") != std::string::npos);
   EXPECT_TRUE(warned);
 }
 
 TEST(SceneReaderMesh, DefaultsAndTranslation) {
-  const Scene s = load("[[wall.mesh]]\nfile = \"meshes/tri.stl\"\nmaterial = \"glass\"\n"
-                       "[[wall.mesh]]\nfile = \"meshes/tri.stl\"\nmaterial = \"glass\"\nmotion = \"translation\"\n"
-                       "velocity = [0.1, 0, 0]\n");
+  const Scene s = load(
+      "[[wall.mesh]]\nfile = \"meshes/tri.stl\"\nmaterial = \"glass\"\n"
+      "[[wall.mesh]]\nfile = \"meshes/tri.stl\"\nmaterial = \"glass\"\nmotion = \"translation\"\n"
+      "velocity = [0.1, 0, 0]\n");
   ASSERT_EQ(s.meshes.size(), 2u);
   EXPECT_EQ(s.meshes[0].name, "mesh0");
   EXPECT_EQ(s.meshes[0].motion, MeshSpec::Motion::None);
@@ -97,12 +99,20 @@ TEST(SceneReaderMesh, DefaultsAndTranslation) {
 
 TEST(SceneReaderMesh, BadInputsNameTheKey) {
   const std::string ok = "[[wall.mesh]]\nfile = \"meshes/tri.stl\"\nmaterial = \"glass\"\n";
-  const struct { const char* label; std::string text; std::vector<std::string> expect; } cases[] = {
+  const struct {
+    const char* label;
+    std::string text;
+    std::vector<std::string> expect;
+  } cases[] = {
       {"unknown key", ok + "scael = 2\n", {"wall.mesh[0].scael", "did you mean 'scale'"}},
       {"missing file key", "[[wall.mesh]]\nmaterial = \"glass\"\n", {"wall.mesh[0].file", "missing"}},
-      {"file not found", "[[wall.mesh]]\nfile = \"nope.stl\"\nmaterial = \"glass\"\n", {"wall.mesh[0].file", "does not exist"}},
+      {"file not found",
+       "[[wall.mesh]]\nfile = \"nope.stl\"\nmaterial = \"glass\"\n",
+       {"wall.mesh[0].file", "does not exist"}},
       {"bad STL", "[[wall.mesh]]\nfile = \"bad.stl\"\nmaterial = \"glass\"\n", {"wall.mesh[0].file", "bad.stl"}},
-      {"unknown material", "[[wall.mesh]]\nfile = \"meshes/tri.stl\"\nmaterial = \"glas\"\n", {"wall.mesh[0].material", "glass"}},
+      {"unknown material",
+       "[[wall.mesh]]\nfile = \"meshes/tri.stl\"\nmaterial = \"glas\"\n",
+       {"wall.mesh[0].material", "glass"}},
       {"scale", ok + "scale = 0\n", {"wall.mesh[0].scale", "> 0"}},
       {"offset", ok + "offset = [1, 2]\n", {"wall.mesh[0].offset", "3 numbers"}},
       {"rotation zero axis", ok + "rotation = { axis = [0, 0, 0], angle_deg = 10 }\n", {"rotation.axis", "zero"}},
@@ -122,7 +132,8 @@ TEST(SceneReaderMesh, BadInputsNameTheKey) {
   };
   for (const auto& c : cases) {
     const std::string msg = error_of(c.text);
-    for (const auto& e : c.expect) EXPECT_NE(msg.find(e), std::string::npos) << c.label << ": '" << e << "' not in: " << msg;
+    for (const auto& e : c.expect)
+      EXPECT_NE(msg.find(e), std::string::npos) << c.label << ": '" << e << "' not in: " << msg;
   }
 }
 
@@ -130,7 +141,8 @@ TEST(SceneReaderMesh, SuperquadricSpeciesAreRefused) {
   const std::string head = std::string(kHead) +
                            "[[species]]\nname = \"box\"\nshape = \"superquadric\"\nsemi_axes = [0.002, 0.002, 0.002]\n"
                            "blockiness = [4, 4]\nmaterial = \"glass\"\ncount = 0\n";
-  const std::string msg = error_of("[[wall.mesh]]\nname = \"floor\"\nfile = \"meshes/tri.stl\"\nmaterial = \"glass\"\n", head);
+  const std::string msg =
+      error_of("[[wall.mesh]]\nname = \"floor\"\nfile = \"meshes/tri.stl\"\nmaterial = \"glass\"\n", head);
   EXPECT_NE(msg.find("species[1]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("\"box\" is a superquadric"), std::string::npos) << msg;
   EXPECT_NE(msg.find("sphere species only"), std::string::npos) << msg;

@@ -111,7 +111,12 @@ Sample sample(Simulation<Real, Exec>& sim) {
   auto w = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim.particles().omega);
   auto f = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim.particles().f);
   Sample s;
-  for (int d = 0; d < 3; ++d) { s.x[d] = x(0, d); s.v[d] = v(0, d); s.w[d] = w(0, d); s.f[d] = f(0, d); }
+  for (int d = 0; d < 3; ++d) {
+    s.x[d] = x(0, d);
+    s.v[d] = v(0, d);
+    s.w[d] = w(0, d);
+    s.f[d] = f(0, d);
+  }
   s.wall_contacts = sim.report().wall_contacts;
   return s;
 }
@@ -186,7 +191,10 @@ TYPED_TEST(MeshWallTest, RestingSphereMatchesPlaneAtFaceEdgeAndVertex) {
   using E = typename TypeParam::execution_space;
   const Scene plane = plane_scene(0.5, 0.5, 1e-6), mesh = floor_scene(0.5, 0.5, 1e-6);
   const double weight = 2500 * 4.0 / 3 * kPi * std::pow(kRadius, 3) * 9.81;
-  const struct { const char* where; double x, y; } spots[] = {
+  const struct {
+    const char* where;
+    double x, y;
+  } spots[] = {
       {"face centroid", 2.0 / 3 * kSide, 1.0 / 3 * kSide},
       {"axis-aligned edge", 0.5 * kSide, 0.0},
       {"diagonal edge", 0.5 * kSide, 0.5 * kSide},
@@ -194,8 +202,8 @@ TYPED_TEST(MeshWallTest, RestingSphereMatchesPlaneAtFaceEdgeAndVertex) {
   };
   for (const auto& sp : spots) {
     const Gap g = compare_runs<R, E>(plane, mesh, {sp.x, sp.y, kRadius - 1e-7}, {}, {}, 2500);
-    std::printf("[measured] resting on the %s: max |dF| %.3g N (weight %.3g N), |dx| %.3g m, %d touching steps\n", sp.where,
-                g.f, weight, g.x, g.steps_touching);
+    std::printf("[measured] resting on the %s: max |dF| %.3g N (weight %.3g N), |dx| %.3g m, %d touching steps\n",
+                sp.where, g.f, weight, g.x, g.steps_touching);
     EXPECT_EQ(g.steps_touching, 2500) << sp.where;
     EXPECT_EQ(g.contact_mismatch, 0) << sp.where;
     EXPECT_LE(g.f, force_tolerance<R>(weight)) << sp.where;
@@ -215,16 +223,20 @@ TYPED_TEST(MeshWallTest, RollingAcrossTrianglesMatchesPlane) {
   using E = typename TypeParam::execution_space;
   const Scene plane = plane_scene(0.5, 0.5, 2e-6), mesh = floor_scene(0.5, 0.5, 2e-6);
   const double z0 = kRadius - 6e-7;  // near the resting overlap
-  const struct { const char* path; Vec3<double> x0, v0; } runs[] = {
+  const struct {
+    const char* path;
+    Vec3<double> x0, v0;
+  } runs[] = {
       {"generic", {-3.3e-4, 1.7e-4, z0}, {0.1, 0.037, 0}},
       {"diagonal", {0, 0, z0}, {0.07, 0.07, 0}},
   };
   for (const auto& run : runs) {
     const Gap g = compare_runs<R, E>(plane, mesh, run.x0, run.v0, {}, 25000);
     const double travel = norm(g.last_a.x - run.x0);
-    std::printf("[measured] rolling (%s, %.3g m travelled, spin %.3g rad/s): max |dx| %.3g m, |dv| %.3g m/s, |dw| %.3g rad/s\n",
-                run.path, travel, norm(g.last_a.w), g.x, g.v, g.w);
-    EXPECT_GT(travel, 3 * kSide) << run.path;               // several triangles crossed
+    std::printf(
+        "[measured] rolling (%s, %.3g m travelled, spin %.3g rad/s): max |dx| %.3g m, |dv| %.3g m/s, |dw| %.3g rad/s\n",
+        run.path, travel, norm(g.last_a.w), g.x, g.v, g.w);
+    EXPECT_GT(travel, 3 * kSide) << run.path;                               // several triangles crossed
     EXPECT_GT(norm(g.last_a.w), 0.5 * norm(run.v0) / kRadius) << run.path;  // friction made it roll
     EXPECT_EQ(g.contact_mismatch, 0) << run.path;
     EXPECT_LE(g.x, sizeof(R) == 8 ? 1e-14 : 1e-7) << run.path;
@@ -281,9 +293,10 @@ TYPED_TEST(MeshWallTest, RotatingMeshDrumDrivesLikeAnalyticDrum) {
   const Gap g = compare_runs<R, E>(drum, mesh, {0, 0, -Rd + r - 1e-6}, {}, {}, 10000);
   const double wall_speed = omega * Rd;
   const double end_gap = norm(g.last_a.v - g.last_b.v);
-  std::printf("[measured] rotating mesh drum: particle velocity drum (%.6g, %.6g) m/s, mesh (%.6g, %.6g) m/s (wall %.3g m/s); "
-              "max |dv| %.3g of the wall speed, at the end %.3g; max |dx| %.3g m\n",
-              g.last_a.v.x, g.last_a.v.z, g.last_b.v.x, g.last_b.v.z, wall_speed, g.v / wall_speed, end_gap / wall_speed, g.x);
+  std::printf(
+      "[measured] rotating mesh drum: particle velocity drum (%.6g, %.6g) m/s, mesh (%.6g, %.6g) m/s (wall %.3g m/s); "
+      "max |dv| %.3g of the wall speed, at the end %.3g; max |dx| %.3g m\n",
+      g.last_a.v.x, g.last_a.v.z, g.last_b.v.x, g.last_b.v.z, wall_speed, g.v / wall_speed, end_gap / wall_speed, g.x);
   EXPECT_NEAR(-g.last_b.v.x / wall_speed, 2.0 / 7, 0.03);  // rolling on the moving wall, as on a belt
   EXPECT_EQ(g.steps_touching_b, 10000);
   EXPECT_LE(g.v, 0.04 * wall_speed);
@@ -320,8 +333,8 @@ TYPED_TEST(MeshWallTest, ConcaveCornerGivesTwoPlaneContacts) {
   mesh.planes.clear();
   mesh.meshes.push_back(mesh_from_file(write_stl(corner, "corner.stl"), "corner"));
   const Gap g = compare_runs<R, E>(planes, mesh, {kRadius - 1e-7, 0.3 * kSide, kRadius - 1e-7}, {}, {}, 4000);
-  std::printf("[measured] concave corner: contacts at the end %d (planes %d), max |dF| %.3g N, |dx| %.3g m\n", g.last_b.wall_contacts,
-              g.last_a.wall_contacts, g.f, g.x);
+  std::printf("[measured] concave corner: contacts at the end %d (planes %d), max |dF| %.3g N, |dx| %.3g m\n",
+              g.last_b.wall_contacts, g.last_a.wall_contacts, g.f, g.x);
   EXPECT_EQ(g.last_b.wall_contacts, 2);
   EXPECT_EQ(g.contact_mismatch, 0);
   const double weight = 2500 * 4.0 / 3 * kPi * std::pow(kRadius, 3) * 9.81;
@@ -348,7 +361,8 @@ TYPED_TEST(MeshWallTest, CheckpointKeepsTheMeshSpring) {
   a.advance(3000);
   const RunState st = a.state();
   bool has_spring = false;
-  for (std::size_t k = 0; k < st.history.owner_id.size(); ++k) has_spring = has_spring || st.history.partner_id[k] == -2;
+  for (std::size_t k = 0; k < st.history.owner_id.size(); ++k)
+    has_spring = has_spring || st.history.partner_id[k] == -2;
   EXPECT_TRUE(has_spring) << "no stored spring for the mesh's wall slot";
   const std::string path = (fs::temp_directory_path() / "tumbler_test_mesh_wall" / "resume.h5").string();
   io::write_checkpoint(path, st);
