@@ -64,7 +64,9 @@ struct MeshPose {
 
 KOKKOS_INLINE_FUNCTION MeshPose mesh_pose(const MeshWall& m, double t) {
   MeshPose p;
-  if (m.motion == MeshWall::still || !(t > m.start_time)) return p;
+  // Moving from start_time on, as the drum (update_drum): at t = start_time the pose is still the
+  // rest pose but the velocity is already the wall's.
+  if (m.motion == MeshWall::still || !(t >= m.start_time)) return p;
   const double tau = t - m.start_time;
   if (m.motion == MeshWall::rotating) {
     const double a = m.omega * tau;

@@ -260,15 +260,16 @@ TYPED_TEST(MeshWallTest, NormalImpactRestitutionMatchesPlane) {
   }
 }
 
-// (d) A drum of 180 flat facets turning at 2 rad/s about +y carries a resting particle as the
+// (d) A drum of 180 (then 720) flat facets turning at 2 rad/s about +y carries a resting particle as the
 // analytic drum of the facets' inner radius does: the wall velocity at the contact, ω × (p − c),
 // drags it. A sphere starting from rest on a moving wall slips until it rolls at 2/7 of the wall
 // speed (friction 0.5: after (2/7) v / μ g ≈ 6 ms), then the wall slides under it at 5/7 of its
 // speed and it crosses facets. Where it touches two facets (their concave edge, 2° bend) it has
 // two contacts; the circle and the polygon differ there by up to d² / 2R and the normal by up to
 // π/180 rad, so the runs differ by faceting, not round-off. Measured (double and float): largest
-// speed difference during the run 1.6% of the wall speed, 0.34% at the end, positions 8e-6 m.
-// Tolerances: 4%, 1.5% and 3e-5 m (2.5 to 4x). Without the wall velocity the particle would not
+// speed difference during the run 1.6% of the wall speed, 0.34% at the end, positions 8e-6 m
+// with 180 facets (720: 0.9%, 0.053%, 5e-7 m; 90: 3%, 3%, 2.8e-5 m). Tolerances: 4%, 1.5% and
+// 3e-5 m (2.5 to 4x at 180 facets). Without the wall velocity the particle would not
 // move at all; with a wrong lever arm it would not reach 2/7 of the wall speed.
 TYPED_TEST(MeshWallTest, RotatingMeshDrumDrivesLikeAnalyticDrum) {
   using R = typename TypeParam::real_type;
@@ -283,25 +284,34 @@ TYPED_TEST(MeshWallTest, RotatingMeshDrumDrivesLikeAnalyticDrum) {
   drum.drum.end_plates = false;
   drum.drum.mantle_material = drum.drum.end_material = "glass";
   drum.drum.angular_velocity = omega;
-  Scene mesh = drum;
-  mesh.drum = DrumSpec{};
-  MeshSpec ms = mesh_from_file(write_stl(cylinder_surface(180, Rd, L), "drum.stl"), "drum");
-  ms.motion = MeshSpec::Motion::Rotation;
-  ms.axis = {0, 1, 0};
-  ms.angular_velocity = omega;
-  mesh.meshes.push_back(ms);
-  const Gap g = compare_runs<R, E>(drum, mesh, {0, 0, -Rd + r - 1e-6}, {}, {}, 10000);
   const double wall_speed = omega * Rd;
-  const double end_gap = norm(g.last_a.v - g.last_b.v);
-  std::printf(
-      "[measured] rotating mesh drum: particle velocity drum (%.6g, %.6g) m/s, mesh (%.6g, %.6g) m/s (wall %.3g m/s); "
-      "max |dv| %.3g of the wall speed, at the end %.3g; max |dx| %.3g m\n",
-      g.last_a.v.x, g.last_a.v.z, g.last_b.v.x, g.last_b.v.z, wall_speed, g.v / wall_speed, end_gap / wall_speed, g.x);
-  EXPECT_NEAR(-g.last_b.v.x / wall_speed, 2.0 / 7, 0.03);  // rolling on the moving wall, as on a belt
-  EXPECT_EQ(g.steps_touching_b, 10000);
-  EXPECT_LE(g.v, 0.04 * wall_speed);
-  EXPECT_LE(end_gap, 0.015 * wall_speed);
-  EXPECT_LE(g.x, 3e-5);
+  double end_gaps[2] = {0, 0};
+  const int facets[2] = {180, 720};
+  for (int f = 0; f < 2; ++f) {
+    Scene mesh = drum;
+    mesh.drum = DrumSpec{};
+    MeshSpec ms = mesh_from_file(write_stl(cylinder_surface(facets[f], Rd, L), "drum.stl"), "drum");
+    ms.motion = MeshSpec::Motion::Rotation;
+    ms.axis = {0, 1, 0};
+    ms.angular_velocity = omega;
+    mesh.meshes.push_back(ms);
+    const Gap g = compare_runs<R, E>(drum, mesh, {0, 0, -Rd + r - 1e-6}, {}, {}, 10000);
+    end_gaps[f] = norm(g.last_a.v - g.last_b.v);
+    std::printf(
+        "[measured] rotating mesh drum, %d facets: particle velocity drum (%.6g, %.6g) m/s, mesh (%.6g, %.6g) m/s "
+        "(wall %.3g "
+        "m/s); max |dv| %.3g of the wall speed, at the end %.3g; max |dx| %.3g m\n",
+        facets[f], g.last_a.v.x, g.last_a.v.z, g.last_b.v.x, g.last_b.v.z, wall_speed, g.v / wall_speed,
+        end_gaps[f] / wall_speed, g.x);
+    EXPECT_NEAR(-g.last_b.v.x / wall_speed, 2.0 / 7, 0.03);  // rolling on the moving wall, as on a belt
+    EXPECT_EQ(g.steps_touching_b, 10000);
+    EXPECT_LE(g.v, 0.04 * wall_speed);
+    EXPECT_LE(end_gaps[f], 0.015 * wall_speed);
+    EXPECT_LE(g.x, 3e-5);
+  }
+  // Faceting, not the wall velocity, makes the difference: 4 times finer facets, measured 6 times
+  // closer at the end (0.34% -> 0.053% of the wall speed); required: 3 times.
+  EXPECT_LT(end_gaps[1], end_gaps[0] / 3);
 }
 
 // A concave corner: a floor and a vertical wall x = 0 meeting at a right angle, one mesh (the
@@ -340,6 +350,46 @@ TYPED_TEST(MeshWallTest, ConcaveCornerGivesTwoPlaneContacts) {
   const double weight = 2500 * 4.0 / 3 * kPi * std::pow(kRadius, 3) * 9.81;
   EXPECT_LE(g.f, force_tolerance<R>(weight));
   EXPECT_LE(g.x, sizeof(R) == 8 ? 1e-15 : 1e-9);
+}
+
+// A translating mesh: a sphere at rest on a floor that slides at u = (0.08, 0.03, 0) m/s behaves
+// as a sphere launched at −u on the floor at rest, seen from the floor (Galilean invariance): the
+// floor's velocity enters the contact through mesh_point_velocity and its position through
+// x_b = x − u t. Compared in the floor's frame, x_moving − u t against x_still, and v_moving − u
+// against v_still. Tolerance: the frames differ by the rounding of u t and of v − u (1e-17 m
+// and 1e-17 m/s per step in double); 1e-12 m and 1e-10 m/s; float 1e-7 m and 1e-5 m/s (as (b)).
+TYPED_TEST(MeshWallTest, TranslatingFloorIsGalilean) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  const Vec3<double> u{0.08, 0.03, 0};
+  Scene still = floor_scene(0.5, 0.5, 2e-6), moving = still;
+  moving.meshes[0].motion = MeshSpec::Motion::Translation;
+  moving.meshes[0].velocity = {u.x, u.y, u.z};
+  // The sliding floor carries the sphere to +x: start it on the floor's −x side.
+  const Vec3<double> x0{-3e-3, -1e-3, kRadius - 6e-7};
+  Simulation<R, E> a(still), b(moving);
+  a.add_particle(0, x0, -1.0 * u);
+  b.add_particle(0, x0, {});
+  a.setup();
+  b.setup();
+  double dx = 0, dv = 0;
+  const int steps = 20000;
+  for (int k = 1; k <= steps; ++k) {
+    a.step();
+    b.step();
+    const Sample p = sample(a), q = sample(b);
+    dx = std::max(dx, norm(q.x - (double(k) * 2e-6) * u - p.x));
+    dv = std::max(dv, norm(q.v - u - p.v));
+  }
+  const Sample p = sample(a), q = sample(b);
+  std::printf(
+      "[measured] translating floor: sphere speed over the floor %.4g m/s, spin %.4g rad/s; max |dx| %.3g m, |dv| %.3g "
+      "m/s\n",
+      norm(p.v), norm(p.w), dx, dv);
+  EXPECT_GT(norm(q.w), 0.5 * norm(p.v) / kRadius);  // the floor's friction made it roll
+  EXPECT_EQ(q.wall_contacts, 1);
+  EXPECT_LE(dx, sizeof(R) == 8 ? 1e-12 : 1e-7);
+  EXPECT_LE(dv, sizeof(R) == 8 ? 1e-10 : 1e-5);
 }
 
 // A checkpoint taken while a sphere rolls on the mesh keeps the mesh's spring (a wall slot after
