@@ -801,17 +801,23 @@ void read_meshes(const Section& wall, Scene& sc) {
     m.vertices.reserve(mesh.vertices.size());
     for (const auto& v : mesh.vertices) m.vertices.push_back({v.x, v.y, v.z});
     m.triangles = mesh.triangles;
+    // Superquadrics touch a mesh's faces only: say where that leaves them without a contact.
+    bool has_sq = false;
+    for (const auto& sp : sc.species) has_sq = has_sq || sp.shape == ShapeKind::Superquadric;
+    if (has_sq) {
+      const MeshEdges e = edge_adjacency(mesh);
+      int convex = 0;
+      for (std::size_t t = 0; t < e.kind.size(); ++t)  // each convex edge once, from its lower triangle
+        for (int k = 0; k < 3; ++k)
+          convex += e.kind[t][k] == EdgeKind::open || (e.kind[t][k] == EdgeKind::convex && int(t) < e.neighbour[t][k]);
+      if (convex > 0)
+        sc.warnings.push_back(fmt::format(
+            "{} (\"{}\"): superquadric species touch mesh faces only; its {} convex or open edges (and their vertices) "
+            "give them no contact, so a superquadric may cut into such an edge (spheres get edge and vertex contacts)",
+            path, m.name, convex));
+    }
     sc.meshes.push_back(std::move(m));
   }
-  // Superquadrics against triangles are not implemented: say so here, not at the first contact.
-  if (!sc.meshes.empty())
-    for (std::size_t k = 0; k < sc.species.size(); ++k)
-      if (sc.species[k].shape == ShapeKind::Superquadric)
-        throw Error(wall.ctx().where(fmt::format("species[{}].shape", k), 0),
-                    fmt::format("species \"{}\" is a superquadric, but mesh walls ([[wall.mesh]] \"{}\") support sphere "
-                                "species only in this version",
-                                sc.species[k].name, sc.meshes[0].name),
-                    "sphere species with [[wall.mesh]]; superquadrics with planes and the drum");
 }
 
 void read_initial_state_spec(const Section& root, Scene& sc) {

@@ -101,6 +101,27 @@ KOKKOS_INLINE_FUNCTION Vec3<double> mesh_direction_to_world(const MeshWall& m, c
   return rotate_about(m.axis, p.cos_a, p.sin_a, d);
 }
 
+// A world direction or difference of points -> body frame.
+KOKKOS_INLINE_FUNCTION Vec3<double> mesh_direction_to_body(const MeshWall& m, const MeshPose& p,
+                                                           const Vec3<double>& d) {
+  if (m.motion != MeshWall::rotating || (p.sin_a == 0.0 && p.cos_a == 1.0)) return d;
+  return rotate_about(m.axis, p.cos_a, -p.sin_a, d);
+}
+
+// Whether point p (body frame) lies in triangle t's face region: inside its three edge planes,
+// with mesh_triangle_contact's tie rule, so across a flat edge exactly one of the two triangles
+// holds a point. Superquadric contacts use it on the contact point (face contacts only: a point
+// beyond a convex edge belongs to no face).
+KOKKOS_INLINE_FUNCTION bool mesh_face_holds(const MeshTriangle<double>& t, const Vec3<double>& p) {
+  for (int k = 0; k < 3; ++k) {
+    const bool own = (t.flags & (MeshFlag::edge_owner << k)) != 0;
+    const double s = detail::edge_plane_distance(p, t.v[k], t.v[(k + 1) % 3],
+                                                 (t.flags & (MeshFlag::edge_first_low << k)) != 0, t.side[k]);
+    if (detail::beyond(s, t.side[k], own)) return false;
+  }
+  return true;
+}
+
 // Every mesh wall of a scene: triangles and cells of all meshes in shared Views.
 template <class MemorySpace>
 struct MeshWallSet {

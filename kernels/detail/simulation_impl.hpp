@@ -91,18 +91,9 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
     if (drum_.mantle_material < 0 || drum_.end_material < 0)
       throw Error(scene_.source_path, "drum uses an unknown material ('" + d.mantle_material + "', '" + d.end_material + "')");
   }
-  // Mesh walls (slots after the planes). Spheres only in this version: the superquadric face
-  // contact against a triangle is not implemented, and silently skipping it would let such
-  // particles pass through the mesh.
+  // Mesh walls (slots after the planes).
   nmeshes_ = int(scene_.meshes.size());
-  if (nmeshes_ > 0) {
-    for (std::size_t k = 0; k < ns; ++k)
-      if (tables_.species[k].shape == kSuperquadric)
-        throw Error(scene_.source_path + " wall.mesh '" + scene_.meshes[0].name + "'",
-                    "species '" + tables_.species_names[k] + "' is a superquadric; mesh walls support sphere species only",
-                    "sphere species with [[wall.mesh]], or planes and the drum for superquadrics");
-    meshes_ = build_mesh_walls<mem>(scene_, double(max_bounding_radius_ + skin_));
-  }
+  if (nmeshes_ > 0) meshes_ = build_mesh_walls<mem>(scene_, double(max_bounding_radius_ + skin_));
   nwalls_ = (has_drum_ ? 3 : 0) + nplanes_ + nmeshes_;
   sq_options_.max_iterations = scene_.numerics.newton_max_iterations;
   // Float cannot resolve tolerances below ~1e-5 of the size (docs/superquadric_contact.md).
@@ -558,35 +549,56 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
         // of its cell, each contact turned back to the world frame relative to the particle. One
         // spring per mesh: the deepest contact carries it (so it follows the particle from
         // triangle to triangle); a second contact with the same mesh (a concave corner) is
-        // evaluated without history.
+        // evaluated without history. Superquadrics get face contacts only (mesh_face_holds).
         for (int m = 0; m < nmeshes; ++m) {
           const MeshWall mw = mwalls(m);
           const MeshPose pose = mesh_pose(mw, now);
           const Vec3<Position> xbody = mesh_to_body(mw, pose, xp);
-          const int cell = sq ? -1 : mw.cell_of(xbody);
+          const int cell = mw.cell_of(xbody);
           const Vec3<Real> mesh_w(pose.omega);
           WallTouch<Real> best;
           Vec3<Real> best_v;
+          Real best_reff = s.radius;
           if (cell >= 0) {
             for (int c = mcell_off(cell); c < mcell_off(cell + 1); ++c) {
-              const MeshContact<Position> mc = mesh_triangle_contact(mtris(mcell_tris(c)), medges, xbody, Position(s.radius));
-              if (!(mc.overlap > Position(0))) continue;
-              const Vec3<Position> arm = mesh_direction_to_world(mw, pose, mc.point - xbody);
+              const MeshTriangle<Position>& tri = mtris(mcell_tris(c));
               WallTouch<Real> tw;
-              tw.overlap = Real(mc.overlap);
-              tw.normal = Vec3<Real>(mesh_direction_to_world(mw, pose, mc.normal));
-              tw.point = Vec3<Real>(arm);
-              Vec3<Real> vw(mesh_point_velocity(pose.velocity, pose.omega, mw.pivot, xp + arm));
+              Real tw_reff = s.radius;
+              if (!sq) {
+                const MeshContact<Position> mc = mesh_triangle_contact(tri, medges, xbody, Position(s.radius));
+                if (!(mc.overlap > Position(0))) continue;
+                tw.overlap = Real(mc.overlap);
+                tw.normal = Vec3<Real>(mesh_direction_to_world(mw, pose, mc.normal));
+                tw.point = Vec3<Real>(mesh_direction_to_world(mw, pose, mc.point - xbody));
+              }
+              if constexpr (HasSQ) {
+                if (sq) {
+                  // Face contacts only: the triangle's plane seen from the particle, accepted when
+                  // the contact point lies in the triangle's face region (docs/scenes.md).
+                  const Position height = dot(xbody - tri.v[0], tri.normal);
+                  if (!(height < Position(s.radius) && height > -Position(s.radius))) continue;
+                  PlaneWall<Real> pw;
+                  pw.normal = Vec3<Real>(mesh_direction_to_world(mw, pose, tri.normal));
+                  pw.point = Vec3<Real>(mesh_direction_to_world(mw, pose, (-height) * tri.normal));
+                  tw = superquadric_plane_touch(s, xi, qi, pw, tw_reff, bounding_rule);
+                  if (!(tw.overlap > Real(0))) continue;
+                  if (!mesh_face_holds(tri, xbody + mesh_direction_to_body(mw, pose, Vec3<Position>(tw.point)))) continue;
+                }
+              }
+              Vec3<Real> vw(mesh_point_velocity(pose.velocity, pose.omega, mw.pivot, xp + Vec3<Position>(tw.point)));
               if (tw.overlap > best.overlap) {
                 const WallTouch<Real> tt = best; best = tw; tw = tt;
                 const Vec3<Real> tv = best_v; best_v = vw; vw = tv;
+                const Real tr = best_reff; best_reff = tw_reff; tw_reff = tr;
               }
               if (tw.overlap > Real(0)) {
                 Vec3<Real> fresh{};
+                r_eff = tw_reff;
                 add_wall_force(tw, mw.material, vw, mesh_w, fresh);
               }
             }
           }
+          r_eff = best_reff;
           apply(best, mesh_slot0 + m, mw.material, best_v, mesh_w);
         }
         store3(f, i, fi);

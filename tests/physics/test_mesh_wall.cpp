@@ -104,8 +104,8 @@ struct Sample {
   int wall_contacts = 0;
 };
 
-template <class Real, class Exec>
-Sample sample(Simulation<Real, Exec>& sim) {
+template <class Real, class Exec, bool SQ>
+Sample sample(Simulation<Real, Exec, SQ>& sim) {
   auto x = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim.particles().x);
   auto v = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim.particles().v);
   auto w = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim.particles().omega);
@@ -128,13 +128,13 @@ struct Gap {
   Sample last_a, last_b;
 };
 
-// One sphere of radius r from x0 with velocity v0 and spin w0, on `a` and on `b`, for `steps`.
-template <class Real, class Exec>
+// One particle from x0 with velocity v0, spin w0 and orientation q0, on `a` and on `b`, for `steps`.
+template <class Real, class Exec, bool SQ = false>
 Gap compare_runs(const Scene& a, const Scene& b, const Vec3<double>& x0, const Vec3<double>& v0, const Vec3<double>& w0,
-                 int steps) {
-  Simulation<Real, Exec> sa(a), sb(b);
-  sa.add_particle(0, x0, v0, w0);
-  sb.add_particle(0, x0, v0, w0);
+                 int steps, const Quat<double>& q0 = {}) {
+  Simulation<Real, Exec, SQ> sa(a), sb(b);
+  sa.add_particle(0, x0, v0, w0, q0);
+  sb.add_particle(0, x0, v0, w0, q0);
   sa.setup();
   sb.setup();
   Gap g;
@@ -390,6 +390,35 @@ TYPED_TEST(MeshWallTest, TranslatingFloorIsGalilean) {
   EXPECT_EQ(q.wall_contacts, 1);
   EXPECT_LE(dx, sizeof(R) == 8 ? 1e-12 : 1e-7);
   EXPECT_LE(dv, sizeof(R) == 8 ? 1e-10 : 1e-5);
+}
+
+// Superquadrics touch mesh faces (superquadric_plane_touch against the triangle's plane, kept
+// when the contact point lies in the triangle's face region). On a flat triangulated floor the
+// face regions tile the plane exactly (shared edge planes, one tie rule), so a blocky particle
+// thrown down tilted onto it (0.2 m/s), bouncing, rocking and sliding (friction 0.5) must follow the
+// analytic plane's run to round-off. Measured: identical in double and float (on a level floor the
+// triangle's plane seen from the particle rounds to the plane wall's, bit for bit); tolerances
+// 1e-14 m (double) and 1e-7 m (float, as (b)).
+TYPED_TEST(MeshWallTest, SuperquadricOnTriangulatedFloorMatchesPlane) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  Scene plane = plane_scene(0.5, 0.5, 1e-6), mesh = floor_scene(0.5, 0.5, 1e-6);
+  for (Scene* sc : {&plane, &mesh}) sc->species[0] = test::superquadric_species("block", 1.2e-3, 1.0e-3, 0.8e-3, 4);
+  const double half = 0.2;  // half the tilt angle about (1, 2, 0) / |(1, 2, 0)|
+  const Quat<double> q{std::cos(half), std::sin(half) / std::sqrt(5.0), 2 * std::sin(half) / std::sqrt(5.0), 0};
+  const struct {
+    const char* where;
+    double x, y;
+  } spots[] = {{"inside a triangle", 0.3 * kSide, 0.2 * kSide}, {"over a vertex", 0, 0}};
+  for (const auto& sp : spots) {
+    const Gap g = compare_runs<R, E, true>(plane, mesh, {sp.x, sp.y, 1.6e-3}, {0.02, 0, -0.2}, {}, 10000, q);
+    std::printf(
+        "[measured] superquadric dropped %s: %d touching steps, max |dF| %.3g N, |dx| %.3g m, |dw| %.3g rad/s\n",
+        sp.where, g.steps_touching, g.f, g.x, g.w);
+    EXPECT_GT(g.steps_touching, 500) << sp.where;  // bounces (845 steps in contact)
+    EXPECT_EQ(g.contact_mismatch, 0) << sp.where;
+    EXPECT_LE(g.x, sizeof(R) == 8 ? 1e-14 : 1e-7) << sp.where;
+  }
 }
 
 // A checkpoint taken while a sphere rolls on the mesh keeps the mesh's spring (a wall slot after
