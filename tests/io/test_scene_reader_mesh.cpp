@@ -3,6 +3,7 @@
 // warnings become scene warnings, and every bad key or value is an Error naming the key and what
 // would be valid.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -30,7 +31,8 @@ const char* const kHead =
 // A folder with one open triangle (mm) and a file that is not an STL.
 fs::path folder() {
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / "tumbler_test_scene_mesh";
+    // One folder per process: ctest runs this file's tests as parallel processes.
+    const fs::path d = fs::temp_directory_path() / ("tumbler_test_scene_mesh_" + std::to_string(::getpid()));
     fs::create_directories(d / "meshes");
     std::ofstream(d / "meshes" / "tri.stl") << "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 10 0 0\n"
                                                "vertex 0 10 0\nendloop\nendfacet\nendsolid t\n";

@@ -5,6 +5,7 @@
 // particle as the analytic rotating drum does. Meshes are written as STL files into a temporary
 // folder and read back with io::load_stl, as a scene would.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -35,9 +36,12 @@ struct Surface {
   std::vector<std::array<int, 3>> t;
 };
 
+// One folder per process: ctest runs each configuration of a test as its own process, in parallel.
+fs::path test_dir() { return fs::temp_directory_path() / ("tumbler_test_mesh_wall_" + std::to_string(::getpid())); }
+
 // ASCII STL of the surface (the stored normal is not used by the reader).
 std::string write_stl(const Surface& s, const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / "tumbler_test_mesh_wall";
+  const fs::path dir = test_dir();
   fs::create_directories(dir);
   const std::string path = (dir / name).string();
   std::ofstream out(path);
@@ -443,7 +447,7 @@ TYPED_TEST(MeshWallTest, CheckpointKeepsTheMeshSpring) {
   for (std::size_t k = 0; k < st.history.owner_id.size(); ++k)
     has_spring = has_spring || st.history.partner_id[k] == -2;
   EXPECT_TRUE(has_spring) << "no stored spring for the mesh's wall slot";
-  const std::string path = (fs::temp_directory_path() / "tumbler_test_mesh_wall" / "resume.h5").string();
+  const std::string path = (test_dir() / "resume.h5").string();
   io::write_checkpoint(path, st);
   Simulation<R, E> b(s);
   b.restore(io::read_checkpoint(path));

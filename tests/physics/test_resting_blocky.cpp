@@ -140,8 +140,6 @@ RestResult drop(const Shape& sh, Support support, double t_end) {
   return r;
 }
 
-double lowest(std::vector<double> v) { return *std::min_element(v.begin(), v.end()); }
-
 template <class Real, class Exec>
 void check_support(Support support) {
   const double t_bounce = 2 * std::sqrt(2 * kG * 2e-3) / kG;  // e / (1 - e) = 1 at e = 0.5
