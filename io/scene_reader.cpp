@@ -20,7 +20,7 @@
 
 #include "core/error.hpp"
 #include "io/initial_state.hpp"
-#include "io/stl_mesh.hpp"
+#include "io/placed_mesh.hpp"
 
 namespace tumbler::io {
 namespace {
@@ -783,39 +783,25 @@ void read_meshes(const Section& wall, Scene& sc) {
     m.start_time = s.real("start_time", m.start_time, ge(0), "s");
 
     // The file: its own errors name it and the problem; say which scene key led to it.
-    TriangleMesh mesh;
-    StlOptions opt;
-    opt.scale = m.scale;
+    PlacedMesh mesh;
     try {
-      mesh = load_stl(m.path, opt);
-      MeshTransform t;
-      t.rotation = rotation_from_axis_angle({m.rotation_axis[0], m.rotation_axis[1], m.rotation_axis[2]}, m.rotation_angle);
-      t.offset = {m.offset[0], m.offset[1], m.offset[2]};
-      transform_mesh(mesh, t);
+      mesh = load_placed_mesh(m.path, m.scale, m.rotation_axis, m.rotation_angle, m.offset);
     } catch (const Error& e) {
       throw Error(s.ctx().where(s.key_path("file"), line_of(s.node("file"))),
                   e.where().empty() ? e.problem() : e.where() + ": " + e.problem(),
                   e.valid().empty() ? "a readable ASCII or binary STL file" : e.valid());
     }
     for (const auto& w : mesh.warnings) sc.warnings.push_back(fmt::format("{} (\"{}\"): {}", path, m.name, w));
-    m.vertices.reserve(mesh.vertices.size());
-    for (const auto& v : mesh.vertices) m.vertices.push_back({v.x, v.y, v.z});
-    m.triangles = mesh.triangles;
+    m.vertices = std::move(mesh.vertices);
+    m.triangles = std::move(mesh.triangles);
     // Superquadrics touch a mesh's faces only: say where that leaves them without a contact.
     bool has_sq = false;
     for (const auto& sp : sc.species) has_sq = has_sq || sp.shape == ShapeKind::Superquadric;
-    if (has_sq) {
-      const MeshEdges e = edge_adjacency(mesh);
-      int convex = 0;
-      for (std::size_t t = 0; t < e.kind.size(); ++t)  // each convex edge once, from its lower triangle
-        for (int k = 0; k < 3; ++k)
-          convex += e.kind[t][k] == EdgeKind::open || (e.kind[t][k] == EdgeKind::convex && int(t) < e.neighbour[t][k]);
-      if (convex > 0)
-        sc.warnings.push_back(fmt::format(
-            "{} (\"{}\"): superquadric species touch mesh faces only; its {} convex or open edges (and their vertices) "
-            "give them no contact, so a superquadric may cut into such an edge (spheres get edge and vertex contacts)",
-            path, m.name, convex));
-    }
+    if (has_sq && mesh.convex_or_open_edges > 0)
+      sc.warnings.push_back(fmt::format(
+          "{} (\"{}\"): superquadric species touch mesh faces only; its {} convex or open edges (and their vertices) "
+          "give them no contact, so a superquadric may cut into such an edge (spheres get edge and vertex contacts)",
+          path, m.name, mesh.convex_or_open_edges));
     sc.meshes.push_back(std::move(m));
   }
 }
