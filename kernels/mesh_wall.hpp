@@ -108,6 +108,30 @@ KOKKOS_INLINE_FUNCTION Vec3<double> mesh_direction_to_body(const MeshWall& m, co
   return rotate_about(m.axis, p.cos_a, -p.sin_a, d);
 }
 
+// Body-frame (load-time) point -> world frame at pose p: where the trajectory writer draws a
+// vertex of the mesh, the inverse of mesh_to_body.
+KOKKOS_INLINE_FUNCTION Vec3<double> mesh_to_world(const MeshWall& m, const MeshPose& p, const Vec3<double>& xb) {
+  if (m.motion == MeshWall::rotating) {
+    if (p.sin_a == 0.0 && p.cos_a == 1.0) return xb;
+    return m.pivot + rotate_about(m.axis, p.cos_a, p.sin_a, xb - m.pivot);
+  }
+  return m.motion == MeshWall::translating ? xb + p.shift : xb;
+}
+
+// The motion of a scene mesh as the engine runs it (grid and material are left unset).
+inline MeshWall mesh_wall_motion(const MeshSpec& ms) {
+  MeshWall w;
+  w.motion = ms.motion == MeshSpec::Motion::Rotation      ? MeshWall::rotating
+             : ms.motion == MeshSpec::Motion::Translation ? MeshWall::translating
+                                                          : MeshWall::still;
+  w.axis = normalized(Vec3<double>{ms.axis[0], ms.axis[1], ms.axis[2]});
+  w.pivot = {ms.point[0], ms.point[1], ms.point[2]};
+  w.velocity = {ms.velocity[0], ms.velocity[1], ms.velocity[2]};
+  w.omega = ms.angular_velocity;
+  w.start_time = ms.start_time;
+  return w;
+}
+
 // Whether point p (body frame) lies in triangle t's face region: inside its three edge planes,
 // with mesh_triangle_contact's tie rule, so across a flat edge exactly one of the two triangles
 // holds a point. Superquadric contacts use it on the contact point (face contacts only: a point
@@ -148,17 +172,9 @@ MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach,
   for (const MeshSpec& ms : scene.meshes) {
     const std::string where = scene.source_path + " wall.mesh '" + ms.name + "'";
     if (ms.triangles.empty()) throw Error(where, "the mesh has no triangles", "a mesh with at least one triangle");
-    MeshWall w;
+    MeshWall w = mesh_wall_motion(ms);
     w.material = scene.material_index(ms.material);
     if (w.material < 0) throw Error(where, "uses unknown material '" + ms.material + "'");
-    w.motion = ms.motion == MeshSpec::Motion::Rotation      ? MeshWall::rotating
-               : ms.motion == MeshSpec::Motion::Translation ? MeshWall::translating
-                                                            : MeshWall::still;
-    w.axis = normalized(Vec3<double>{ms.axis[0], ms.axis[1], ms.axis[2]});
-    w.pivot = {ms.point[0], ms.point[1], ms.point[2]};
-    w.velocity = {ms.velocity[0], ms.velocity[1], ms.velocity[2]};
-    w.omega = ms.angular_velocity;
-    w.start_time = ms.start_time;
 
     std::vector<Vec3<double>> v(ms.vertices.size());
     Vec3<double> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
