@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include "core/kokkos_compat.hpp"
 #include "core/version.hpp"
 #include "io/detail/hdf5.hpp"
+#include "kernels/mesh_wall.hpp"
 
 namespace tumbler::io {
 namespace {
@@ -106,6 +108,41 @@ h5::Handle writer_access(const h5::Where& w) {
   return fapl;
 }
 
+const char* motion_name(MeshSpec::Motion m) {
+  return m == MeshSpec::Motion::Rotation ? "rotation" : m == MeshSpec::Motion::Translation ? "translation" : "none";
+}
+
+void write_vec3_attr(hid_t obj, const std::string& name, const Vec3d& v, const h5::Where& w) {
+  h5::write_attr(obj, name, std::vector<double>(v.begin(), v.end()), w);
+}
+
+Vec3d read_vec3_attr(hid_t obj, const std::string& name, const h5::Where& w) {
+  h5::Handle a = h5::open_attr(obj, name, w);
+  if (h5::attr_elements(a) != 3) throw Error(w.at(name), "attribute does not have 3 elements");
+  Vec3d v{};
+  h5::check_status(H5Aread(a, H5T_NATIVE_DOUBLE, v.data()), w, name, "cannot read attribute");
+  return v;
+}
+
+// The mesh's vertices (m) at time t, row-major V x 3, placed by the engine's pose.
+std::vector<double> mesh_vertices_at(const MeshSpec& m, double t) {
+  const MeshWall motion = mesh_wall_motion(m);
+  const MeshPose pose = mesh_pose(motion, t);
+  std::vector<double> out(3 * m.vertices.size());
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    const Vec3<double> x = mesh_to_world(motion, pose, {m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]});
+    for (int d = 0; d < 3; ++d) out[3 * i + std::size_t(d)] = x[d];
+  }
+  return out;
+}
+
+std::vector<double> flat(const std::vector<Vec3d>& v) {
+  std::vector<double> out;
+  out.reserve(3 * v.size());
+  for (const auto& x : v) out.insert(out.end(), x.begin(), x.end());
+  return out;
+}
+
 }  // namespace
 
 std::string xdmf_path_for(const std::string& h5_path) {
@@ -119,6 +156,7 @@ TrajectoryWriter::TrajectoryWriter(TrajectoryWriter&& o) noexcept
       xdmf_path_(std::move(o.xdmf_path_)),
       file_(std::exchange(o.file_, -1)),
       species_(std::move(o.species_)),
+      meshes_(std::move(o.meshes_)),
       frames_(std::move(o.frames_)),
       xdmf_tail_at_(o.xdmf_tail_at_) {}
 
@@ -129,6 +167,7 @@ TrajectoryWriter& TrajectoryWriter::operator=(TrajectoryWriter&& o) noexcept {
     xdmf_path_ = std::move(o.xdmf_path_);
     file_ = std::exchange(o.file_, -1);
     species_ = std::move(o.species_);
+    meshes_ = std::move(o.meshes_);
     frames_ = std::move(o.frames_);
     xdmf_tail_at_ = o.xdmf_tail_at_;
   }
@@ -146,7 +185,8 @@ void TrajectoryWriter::close() {
 }
 
 TrajectoryWriter TrajectoryWriter::create(const std::string& path, const Metadata& meta,
-                                          const std::vector<Species>& species, const DrumSpec& drum) {
+                                          const std::vector<Species>& species, const DrumSpec& drum,
+                                          const std::vector<MeshSpec>& meshes) {
   h5::QuietErrors quiet;
   const h5::Where w{path};
   TrajectoryWriter tw;
@@ -201,6 +241,42 @@ TrajectoryWriter TrajectoryWriter::create(const std::string& path, const Metadat
     h5::write_attr(g, "length", drum.length, wg);
     h5::write_attr(g, "angular_velocity", drum.angular_velocity, wg);
     h5::write_attr(g, "start_time", drum.start_time, wg);
+  }
+  if (!meshes.empty()) {
+    h5::Handle walls = h5::create_group(f, "walls", w);
+    for (std::size_t i = 0; i < meshes.size(); ++i) {
+      const MeshSpec& m = meshes[i];
+      if (m.name.empty() || m.name == "." || m.name == ".." || m.name.find_first_of("/:") != std::string::npos)
+        throw Error(path, "mesh wall name '" + m.name + "' cannot name a group of the trajectory",
+                    "a non-empty name without '/' or ':', other than '.' and '..'");
+      MeshSpec kept;  // what append can read back
+      kept.name = m.name;
+      kept.motion = m.motion;
+      kept.axis = m.axis;
+      kept.point = m.point;
+      kept.angular_velocity = m.angular_velocity;
+      kept.velocity = m.velocity;
+      kept.start_time = m.start_time;
+      kept.vertices = m.vertices;
+      kept.triangles = m.triangles;
+      h5::Handle g = h5::create_group(walls, m.name, w);
+      const h5::Where wg{path + ": /walls/" + m.name};
+      h5::write_attr(g, "index", std::int32_t(i), wg);
+      h5::write_attr(g, "motion", std::string(motion_name(m.motion)), wg);
+      write_vec3_attr(g, "axis", m.axis, wg);
+      write_vec3_attr(g, "point", m.point, wg);
+      h5::write_attr(g, "angular_velocity", m.angular_velocity, wg);
+      write_vec3_attr(g, "velocity", m.velocity, wg);
+      h5::write_attr(g, "start_time", m.start_time, wg);
+      const std::vector<double> v = flat(m.vertices);
+      std::vector<std::int32_t> tri;
+      for (const auto& t : m.triangles) tri.insert(tri.end(), t.begin(), t.end());
+      h5::write_dataset(g, "vertices", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.data(), {hsize_t(m.vertices.size()), 3},
+                        wg);
+      h5::write_dataset(g, "triangles", H5T_STD_I32LE, H5T_NATIVE_INT32, tri.data(), {hsize_t(m.triangles.size()), 3},
+                        wg);
+      tw.meshes_.push_back(std::move(kept));
+    }
   }
   {
     h5::Handle g = h5::create_group(f, "frames", w);
@@ -264,6 +340,40 @@ TrajectoryWriter TrajectoryWriter::append(const std::string& path, std::int64_t 
       s.mass = mass[i];
       tw.species_.push_back(s);
     }
+  }
+  if (h5::exists(f, "walls")) {
+    h5::Handle walls = h5::open_group(f, "walls", w);
+    H5G_info_t info{};
+    h5::check_status(H5Gget_info(walls, &info), w, "walls", "cannot list the group");
+    std::vector<std::pair<std::int32_t, MeshSpec>> found;
+    for (hsize_t i = 0; i < info.nlinks; ++i) {
+      const ssize_t len = H5Lget_name_by_idx(walls, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+      if (len < 0) throw Error(path + ": /walls", "cannot list the group", valid);
+      std::string name(std::size_t(len) + 1, '\0');
+      H5Lget_name_by_idx(walls, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT);
+      name.resize(std::size_t(len));
+      h5::Handle g = h5::open_group(walls, name, w);
+      const h5::Where wg{path + ": /walls/" + name};
+      MeshSpec m;
+      m.name = name;
+      const std::string motion = h5::read_attr_string(g, "motion", wg);
+      m.motion = motion == "rotation"      ? MeshSpec::Motion::Rotation
+                 : motion == "translation" ? MeshSpec::Motion::Translation
+                                           : MeshSpec::Motion::None;
+      m.axis = read_vec3_attr(g, "axis", wg);
+      m.point = read_vec3_attr(g, "point", wg);
+      m.angular_velocity = h5::read_attr_double(g, "angular_velocity", wg);
+      m.velocity = read_vec3_attr(g, "velocity", wg);
+      m.start_time = h5::read_attr_double(g, "start_time", wg);
+      std::vector<hsize_t> dv{h5::kAnyLength, 3}, dt{h5::kAnyLength, 3};
+      const auto v = h5::read_dataset<double>(g, "vertices", H5T_NATIVE_DOUBLE, dv, wg);
+      const auto t = h5::read_dataset<std::int32_t>(g, "triangles", H5T_NATIVE_INT32, dt, wg);
+      for (hsize_t k = 0; k < dv[0]; ++k) m.vertices.push_back({v[3 * k], v[3 * k + 1], v[3 * k + 2]});
+      for (hsize_t k = 0; k < dt[0]; ++k) m.triangles.push_back({t[3 * k], t[3 * k + 1], t[3 * k + 2]});
+      found.emplace_back(h5::read_attr_int32(g, "index", wg), std::move(m));
+    }
+    std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (auto& [index, m] : found) tw.meshes_.push_back(std::move(m));
   }
   h5::Handle frames = h5::open_group(f, "frames", w);
   const h5::Where wf{path + ": /frames"};
@@ -348,6 +458,17 @@ void TrajectoryWriter::write_frame(const HostParticles& p, double time, std::int
     h5::write_dataset(g, "semi_axes", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, axes.data(), {N, 3}, wg);
     h5::write_dataset(g, "blockiness", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, block.data(), {N, 2}, wg);
     h5::write_dataset(g, "shape_tensor", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, tensor.data(), {N, 9}, wg);
+    // Moving meshes: their vertices at this frame's time.
+    h5::Handle walls;
+    for (const MeshSpec& m : meshes_) {
+      if (m.motion == MeshSpec::Motion::None) continue;
+      if (!walls.valid()) walls = h5::create_group(g, "walls", wg);
+      h5::Handle gm = h5::create_group(walls, m.name, wg);
+      const h5::Where wm{wg.file + "/walls/" + m.name};
+      const std::vector<double> v = mesh_vertices_at(m, time);
+      h5::write_dataset(gm, "vertices", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.data(), {hsize_t(m.vertices.size()), 3},
+                        wm);
+    }
     // The frame is complete: flush its data before the count that publishes it, then the count.
     h5::check_status(H5Fflush(file_, H5F_SCOPE_GLOBAL), w, "", "cannot flush the trajectory file");
     h5::write_attr(frames, "count", std::int64_t(k + 1), h5::Where{path_ + ": /frames"});
@@ -361,26 +482,37 @@ std::string TrajectoryWriter::xdmf_grid(std::int64_t k) const {
   const std::string h5_name = xml_escape(std::filesystem::path(path_).filename().string());
   const std::string fr = frame_name(k);
   const std::int64_t n = frames_[std::size_t(k)].n;
-  auto item = [&](const std::string& ds, const std::string& dims, const char* type, int prec) {
+  // Without meshes a time step is the particle grid itself; with meshes, a spatial collection
+  // of the particle grid and the meshes' grids, two levels deeper.
+  const bool collection = !meshes_.empty();
+  const std::string pad = collection ? "  " : "";
+  auto item = [&](const std::string& where, const std::string& dims, const char* type, int prec) {
     return fmt::format(
-        "          <DataItem Dimensions=\"{}\" NumberType=\"{}\" Precision=\"{}\" Format=\"HDF\">{}:/frames/{}/{}"
+        "{}          <DataItem Dimensions=\"{}\" NumberType=\"{}\" Precision=\"{}\" Format=\"HDF\">{}:{}"
         "</DataItem>\n",
-        dims, type, prec, h5_name, fr, ds);
+        pad, dims, type, prec, h5_name, where);
   };
   auto attribute = [&](const std::string& ds, const char* kind, int cols, const char* type, int prec) {
     const std::string dims = cols == 1 ? std::to_string(n) : fmt::format("{} {}", n, cols);
-    return fmt::format("        <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n", ds, kind) +
-           item(ds, dims, type, prec) + "        </Attribute>\n";
+    return fmt::format("{}        <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n", pad, ds, kind) +
+           item("/frames/" + fr + "/" + ds, dims, type, prec) + pad + "        </Attribute>\n";
   };
+  const std::string time = fmt::format("        <Time Value=\"{}\"/>\n", exact(frames_[std::size_t(k)].time));
   std::string x;
-  x.reserve(2600);
-  x += fmt::format("      <Grid Name=\"frame_{}\" GridType=\"Uniform\">\n", fr);
-  x += fmt::format("        <Time Value=\"{}\"/>\n", exact(frames_[std::size_t(k)].time));
-  x +=
-      fmt::format("        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" NodesPerElement=\"1\"/>\n", n);
-  x += "        <Geometry GeometryType=\"XYZ\">\n";
-  x += item("position", fmt::format("{} 3", n), "Float", 8);
-  x += "        </Geometry>\n";
+  x.reserve(2600 + meshes_.size() * 800);
+  if (collection) {
+    x += fmt::format("      <Grid Name=\"frame_{}\" GridType=\"Collection\" CollectionType=\"Spatial\">\n", fr);
+    x += time;
+    x += "        <Grid Name=\"particles\" GridType=\"Uniform\">\n";
+  } else {
+    x += fmt::format("      <Grid Name=\"frame_{}\" GridType=\"Uniform\">\n", fr);
+    x += time;
+  }
+  x += fmt::format("{}        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" NodesPerElement=\"1\"/>\n",
+                   pad, n);
+  x += pad + "        <Geometry GeometryType=\"XYZ\">\n";
+  x += item("/frames/" + fr + "/position", fmt::format("{} 3", n), "Float", 8);
+  x += pad + "        </Geometry>\n";
   x += attribute("id", "Scalar", 1, "Int", 8);
   x += attribute("species", "Scalar", 1, "Int", 4);
   x += attribute("velocity", "Vector", 3, "Float", 8);
@@ -389,6 +521,23 @@ std::string TrajectoryWriter::xdmf_grid(std::int64_t k) const {
   x += attribute("semi_axes", "Vector", 3, "Float", 8);
   x += attribute("blockiness", "Matrix", 2, "Float", 8);
   x += attribute("shape_tensor", "Tensor", 9, "Float", 8);
+  if (collection) {
+    x += "        </Grid>\n";
+    for (const MeshSpec& m : meshes_) {
+      const std::string name = xml_escape(m.name);
+      const std::string vertices = m.motion == MeshSpec::Motion::None
+                                       ? "/walls/" + name + "/vertices"
+                                       : "/frames/" + fr + "/walls/" + name + "/vertices";
+      x += fmt::format("        <Grid Name=\"{}\" GridType=\"Uniform\">\n", name);
+      x += fmt::format("          <Topology TopologyType=\"Triangle\" NumberOfElements=\"{}\">\n", m.triangles.size());
+      x += item("/walls/" + name + "/triangles", fmt::format("{} 3", m.triangles.size()), "Int", 4);
+      x += "          </Topology>\n";
+      x += "          <Geometry GeometryType=\"XYZ\">\n";
+      x += item(vertices, fmt::format("{} 3", m.vertices.size()), "Float", 8);
+      x += "          </Geometry>\n";
+      x += "        </Grid>\n";
+    }
+  }
   x += "      </Grid>\n";
   return x;
 }

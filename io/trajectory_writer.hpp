@@ -4,6 +4,12 @@
 // closing tags, which follow it again (one write at a known offset), so the index is valid XML
 // between frames, a killed run leaves every earlier frame readable and indexed, and a frame
 // costs the same however many came before it.
+//
+// Mesh walls: each mesh's triangles and load-time vertices are stored once (/walls/<name>); a
+// moving mesh also gets its vertices at every frame's time (/frames/<k>/walls/<name>), placed by
+// the engine's own pose function (kernels/mesh_wall.hpp), so the picture cannot disagree with
+// the contacts. With meshes, each XDMF time step is a spatial collection: the particle grid and
+// one Triangle grid per mesh.
 #pragma once
 
 #include <cstdint>
@@ -35,13 +41,15 @@ class TrajectoryWriter {
     double mass = 0;             // kg
   };
 
-  // Creates `path` (replacing any file there) with metadata, species and, when drum.enabled,
-  // the /drum group; no frames yet.
+  // Creates `path` (replacing any file there) with metadata, species, when drum.enabled the
+  // /drum group, and a /walls group per mesh (the scene's placed vertices and triangles, and its
+  // motion); no frames yet. Throws for a mesh name that cannot name an HDF5 group ('/', '.').
   static TrajectoryWriter create(const std::string& path, const Metadata& meta, const std::vector<Species>& species,
-                                 const DrumSpec& drum);
+                                 const DrumSpec& drum, const std::vector<MeshSpec>& meshes = {});
   // Re-opens an existing trajectory to continue a resumed run after frame frames_written - 1:
-  // frames with a larger index (written after the checkpoint) are removed. Throws when the
-  // file has fewer than frames_written complete frames.
+  // frames with a larger index (written after the checkpoint), with their mesh vertices, are
+  // removed; the meshes are read back from /walls. Throws when the file has fewer than
+  // frames_written complete frames.
   static TrajectoryWriter append(const std::string& path, std::int64_t frames_written);
 
   TrajectoryWriter(TrajectoryWriter&&) noexcept;
@@ -51,13 +59,17 @@ class TrajectoryWriter {
   ~TrajectoryWriter();
 
   // Appends frame frames_written(): particles [0, p.n) with their species indices into the
-  // species table; flushes; adds the frame to the XDMF index.
+  // species table, and each moving mesh's vertices at `time`; flushes; adds the frame to the
+  // XDMF index.
   void write_frame(const HostParticles& p, double time, std::int64_t step, double drum_angle);
 
   std::int64_t frames_written() const { return std::int64_t(frames_.size()); }
   const std::string& path() const { return path_; }
   const std::string& xdmf_path() const { return xdmf_path_; }
   const std::vector<Species>& species() const { return species_; }
+  // The meshes written: name, motion and load-time vertices and triangles (material, file and
+  // load-time placement are not kept).
+  const std::vector<MeshSpec>& meshes() const { return meshes_; }
   // Closes the file (also done by the destructor); further write_frame calls throw.
   void close();
 
@@ -76,6 +88,7 @@ class TrajectoryWriter {
   std::string path_, xdmf_path_;
   std::int64_t file_ = -1;  // hid_t
   std::vector<Species> species_;
+  std::vector<MeshSpec> meshes_;
   std::vector<FrameRecord> frames_;
   std::int64_t xdmf_tail_at_ = 0;  // byte offset of the XDMF file's closing tags
 };

@@ -1,8 +1,9 @@
 // What a reader of trajectory.xdmf relies on, checked without the writer's code: the file is
 // well-formed XML (a small strict parser: prolog, comments, elements, quoted attributes,
 // entities; nothing after the root), an XDMF 3 temporal collection whose grids are the frames
-// 000000, 000001, ... in order, and every DataItem names a dataset of the HDF5 file beside it
-// with the dimensions it states.
+// 000000, 000001, ... in order, each a Uniform particle grid or (with mesh walls) a spatial
+// collection of the particle grid and Triangle grids, and every DataItem names a dataset of the
+// HDF5 file beside it, in the frame's group or in /walls, with the dimensions it states.
 #pragma once
 
 #include <hdf5.h>
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -174,7 +176,8 @@ inline XmlElement parse_xml(const std::string& text) { return detail::XmlParser(
 // One time step as the index states it.
 struct XdmfStep {
   double time = 0;
-  long long points = 0;
+  long long points = 0;                        // particles
+  std::map<std::string, long long> triangles;  // per mesh grid
 };
 
 // Checks `xdmf` as described at the top of this file; returns "" when it passes, otherwise
@@ -202,28 +205,57 @@ inline std::string check_xdmf_index(const std::filesystem::path& xdmf, std::vect
   for (XmlElement& g : coll.children) {
     char want[32];
     std::snprintf(want, sizeof want, "frame_%06lld", frame);
-    if (g.name != "Grid" || g.attrs["Name"] != want || g.attrs["GridType"] != "Uniform") {
-      problem = "grid " + std::to_string(frame) + " is not <Grid Name=\"" + want + "\" GridType=\"Uniform\">";
+    if (g.name != "Grid" || g.attrs["Name"] != want ||
+        (g.attrs["GridType"] != "Uniform" && g.attrs["GridType"] != "Collection")) {
+      problem =
+          "grid " + std::to_string(frame) + " is not <Grid Name=\"" + want + "\" GridType=\"Uniform\"> or a collection";
       break;
     }
     XdmfStep st;
     bool has_time = false, has_geometry = false;
-    std::vector<const XmlElement*> items;
+    std::vector<const XmlElement*> leaves, items;
+    if (g.attrs["GridType"] == "Uniform") leaves.push_back(&g);
     for (XmlElement& c : g.children) {
       if (c.name == "Time") {
         has_time = true;
         st.time = std::stod(c.attrs["Value"]);
-      } else if (c.name == "Topology") {
-        st.points = std::stoll(c.attrs["NumberOfElements"]);
-      } else if (c.name == "Geometry" || c.name == "Attribute") {
-        has_geometry = has_geometry || c.name == "Geometry";
-        if (c.children.size() != 1 || c.children[0].name != "DataItem") {
-          problem = std::string(want) + ": " + c.name + " without one DataItem";
-          break;
-        }
-        items.push_back(&c.children[0]);
+      } else if (c.name == "Grid") {
+        leaves.push_back(&c);
       }
     }
+    auto get = [](const XmlElement& e, const char* key) {
+      const auto a = e.attrs.find(key);
+      return a == e.attrs.end() ? std::string() : a->second;
+    };
+    for (const XmlElement* leaf : leaves) {
+      if (leaf != &g && get(*leaf, "GridType") != "Uniform") {
+        problem = std::string(want) + ": a grid inside the collection is not Uniform";
+        break;
+      }
+      for (const XmlElement& c : leaf->children) {
+        if (c.name == "Topology") {
+          const std::string type = get(c, "TopologyType");
+          const long long n = std::atoll(get(c, "NumberOfElements").c_str());
+          if (type == "Polyvertex")
+            st.points = n;
+          else if (type == "Triangle")
+            st.triangles[get(*leaf, "Name")] = n;
+          else
+            problem = std::string(want) + ": topology " + type;
+          for (const XmlElement& d : c.children) items.push_back(&d);
+        } else if (c.name == "Geometry" || c.name == "Attribute") {
+          has_geometry = has_geometry || c.name == "Geometry";
+          if (c.children.size() != 1 || c.children[0].name != "DataItem") {
+            problem = std::string(want) + ": " + c.name + " without one DataItem";
+            break;
+          }
+          items.push_back(&c.children[0]);
+        }
+      }
+      if (!problem.empty()) break;
+    }
+    if (leaves.empty() || (leaves[0] != &g && g.attrs["CollectionType"] != "Spatial"))
+      problem = std::string(want) + ": neither a Uniform grid nor a spatial collection of grids";
     if (!problem.empty()) break;
     if (!has_time || !has_geometry) {
       problem = std::string(want) + ": no Time or no Geometry";
@@ -240,8 +272,9 @@ inline std::string check_xdmf_index(const std::filesystem::path& xdmf, std::vect
       const std::string file = ref.substr(0, colon), obj = ref.substr(colon + 1);
       char prefix[32];
       std::snprintf(prefix, sizeof prefix, "/frames/%06lld/", frame);
-      if (obj.rfind(prefix, 0) != 0) {
-        problem = std::string(want) + ": DataItem '" + ref + "' is not in " + prefix;
+      const bool in_walls = obj.rfind("/walls/", 0) == 0;
+      if (obj.rfind(prefix, 0) != 0 && !in_walls) {
+        problem = std::string(want) + ": DataItem '" + ref + "' is not in " + prefix + " or /walls/";
         break;
       }
       auto f = files.find(file);
@@ -253,12 +286,13 @@ inline std::string check_xdmf_index(const std::filesystem::path& xdmf, std::vect
         problem = "cannot open " + file + " beside the index";
         break;
       }
-      const std::string group(prefix, std::strlen(prefix) - 1);
-      const hid_t d = H5Lexists(f->second, "frames", H5P_DEFAULT) > 0 &&
-                              H5Lexists(f->second, group.c_str(), H5P_DEFAULT) > 0 &&
-                              H5Lexists(f->second, obj.c_str(), H5P_DEFAULT) > 0
-                          ? H5Dopen2(f->second, obj.c_str(), H5P_DEFAULT)
-                          : -1;
+      // Every link on the way must exist (H5Lexists fails on a missing intermediate group).
+      bool found = true;
+      for (std::size_t slash = obj.find('/', 1); found; slash = obj.find('/', slash + 1)) {
+        found = H5Lexists(f->second, obj.substr(0, slash).c_str(), H5P_DEFAULT) > 0;
+        if (slash == std::string::npos) break;
+      }
+      const hid_t d = found ? H5Dopen2(f->second, obj.c_str(), H5P_DEFAULT) : -1;
       if (d < 0) {
         problem = std::string(want) + ": no dataset " + ref;
         break;
