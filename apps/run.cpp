@@ -225,7 +225,7 @@ int cmd_run(const RunOptions& o) {
       meta.precision = engine->precision();
       meta.dt = dt;
       meta.scene_text = scene.source_text;
-      writer = std::make_unique<io::TrajectoryWriter>(io::TrajectoryWriter::create(traj, meta, writer_species(scene, engine->tables()), scene.drum));
+      writer = std::make_unique<io::TrajectoryWriter>(io::TrajectoryWriter::create(traj, meta, writer_species(scene, engine->tables()), scene.drum, scene.meshes));
       timed(frames_spent, [&] { writer->write_frame(engine->host_particles(), engine->time(), engine->step(), engine->drum_angle()); });
       last_frame_step = engine->step();
     } else {

@@ -728,6 +728,9 @@ void read_meshes(const Section& wall, Scene& sc) {
                "angular_velocity", "start_time", "velocity"});
     MeshSpec m;
     m.name = s.has("name") ? s.name("name", "a unique, non-empty wall name") : fmt::format("mesh{}", i);
+    // The name is also the mesh's group in trajectory.h5 (docs/output.md).
+    s.require(m.name != "." && m.name != ".." && m.name.find_first_of("/:") == std::string::npos, "name",
+              "cannot name the mesh's group in the trajectory", "a name without '/' or ':', other than '.' and '..'");
     for (const auto& o : sc.meshes)
       s.require(o.name != m.name, "name", "duplicate mesh name", "a unique name per [[wall.mesh]]");
     for (const auto& o : sc.planes)

@@ -131,6 +131,8 @@ TEST(SceneReaderMesh, BadInputsNameTheKey) {
       {"translation without velocity", ok + "motion = \"translation\"\n", {"wall.mesh[0].velocity", "missing"}},
       {"start_time of a still mesh", ok + "start_time = 1\n", {"wall.mesh[0].start_time", "moving"}},
       {"duplicate name", ok + "name = \"a\"\n" + ok + "name = \"a\"\n", {"wall.mesh[1].name", "duplicate"}},
+      {"name with a slash", ok + "name = \"a/b\"\n", {"wall.mesh[0].name", "'/'"}},
+      {"name '.'", ok + "name = \".\"\n", {"wall.mesh[0].name", "trajectory"}},
   };
   for (const auto& c : cases) {
     const std::string msg = error_of(c.text);
