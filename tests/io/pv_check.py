@@ -1,18 +1,20 @@
 """Opens a Tumbler trajectory.xdmf with ParaView's Xdmf3 reader (as a user would) and prints,
 as one JSON line: the time steps, the number of points at each, the point arrays with their
-component counts, and the output size of the Tensor Glyph filter that docs/output.md
-recommends. Run: pvpython --force-offscreen-rendering pv_check.py trajectory.xdmf
+component counts, the blocks of the last time step as Xdmf3 Reader T names them (name, points,
+cells, bounds: the particles and each mesh wall; Reader S makes them unnamed pieces), and the output size of the Tensor Glyph filter that
+docs/output.md recommends. Run: pvpython --force-offscreen-rendering pv_check.py trajectory.xdmf
 """
 import json
 import os
+import re
 import sys
 
 from paraview import servermanager
-from paraview.simple import TensorGlyph, Xdmf3ReaderS
+from paraview.simple import TensorGlyph, Xdmf3ReaderS, Xdmf3ReaderT
 
 
-def datasets(obj):
-    """The leaf datasets of a (possibly composite) VTK data object."""
+def named_datasets(obj):
+    """(block name or "", dataset) for the leaf datasets of a (possibly composite) VTK object."""
     if obj is None:
         return []
     if obj.IsA("vtkCompositeDataSet"):
@@ -20,10 +22,20 @@ def datasets(obj):
         it = obj.NewIterator()
         it.InitTraversal()
         while not it.IsDoneWithTraversal():
-            out.append(it.GetCurrentDataObject())
+            name = ""
+            if it.HasCurrentMetaData():
+                meta = it.GetCurrentMetaData()
+                if meta.Has(obj.NAME()):
+                    name = meta.Get(obj.NAME())
+            out.append((name, it.GetCurrentDataObject()))
             it.GoToNextItem()
         return out
-    return [obj]
+    return [("", obj)]
+
+
+def datasets(obj):
+    """The leaf datasets of a (possibly composite) VTK data object."""
+    return [d for _, d in named_datasets(obj)]
 
 
 def main(path):
@@ -44,6 +56,15 @@ def main(path):
                 a = pd.GetArray(i)
                 arrays[a.GetName()] = a.GetNumberOfComponents()
         points.append(n)
+    blocks = []
+    if times:
+        # Reader T names a time step's blocks "<grid name>[<step>]".
+        named = Xdmf3ReaderT(FileName=[os.path.abspath(path)])
+        named.UpdatePipelineInformation()
+        named.UpdatePipeline(times[-1])
+        blocks = [{"name": re.sub(r"\[\d+\]$", "", name), "points": d.GetNumberOfPoints(),
+                   "cells": d.GetNumberOfCells(), "bounds": list(d.GetBounds())}
+                  for name, d in named_datasets(servermanager.Fetch(named))]
     # The steps of docs/output.md "Viewing in ParaView": Tensor Glyph, sphere glyph, scale
     # factor 2 (the sphere source has radius 0.5), coloured by species.
     glyph_points, glyph_arrays = -1, []
@@ -58,7 +79,7 @@ def main(path):
         for d in out:
             pd = d.GetPointData()
             glyph_arrays += [pd.GetArrayName(i) for i in range(pd.GetNumberOfArrays())]
-    print("PVCHECK " + json.dumps({"times": times, "points": points, "arrays": arrays,
+    print("PVCHECK " + json.dumps({"times": times, "points": points, "arrays": arrays, "blocks": blocks,
                                    "glyph_points": glyph_points, "glyph_arrays": sorted(set(glyph_arrays))}))
 
 
