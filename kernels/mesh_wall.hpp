@@ -2,11 +2,11 @@
 // uniform grid of its triangles in its own (body) frame, and the rigid motion that maps a
 // particle into that frame.
 //
-// Broad phase. Each triangle's bounding box, grown by `reach` (the largest particle bounding
-// radius plus the skin), is binned once, at set-up, into every cell it overlaps. A sphere of
-// radius r <= reach touching a triangle has its centre inside that grown box, so the cell
-// holding the centre lists every triangle the sphere can touch; nothing is rebuilt as the
-// particles move.
+// Broad phase. Each triangle is binned once, at set-up, into every cell whose box, grown by
+// `reach` (the largest particle bounding radius plus the skin), it overlaps (a separating-axis
+// test). A particle of bounding radius r <= reach touching a triangle has a point of the triangle
+// within reach of its centre, so inside its cell's grown box: the cell holding the centre lists
+// every triangle the particle can touch; nothing is rebuilt as the particles move.
 //
 // Moving meshes. Rather than moving the triangles, each particle is mapped into the body frame
 // (x_b = R(-theta)(x - p) + p for a rotation about the axis through p, x_b = x - v t for a
@@ -134,8 +134,8 @@ inline MeshWall mesh_wall_motion(const MeshSpec& ms) {
 
 // Whether point p (body frame) lies in triangle t's face region: inside its three edge planes,
 // with mesh_triangle_contact's tie rule, so across a flat edge exactly one of the two triangles
-// holds a point. Superquadric contacts use it on the contact point (face contacts only: a point
-// beyond a convex edge belongs to no face).
+// holds a point. Superquadric contacts use it on the contact point (a point beyond a convex edge
+// belongs to no face: kernels/mesh_superquadric.hpp gives the edge's or vertex's contact).
 KOKKOS_INLINE_FUNCTION bool mesh_face_holds(const MeshTriangle<double>& t, const Vec3<double>& p) {
   for (int k = 0; k < 3; ++k) {
     const bool own = (t.flags & (MeshFlag::edge_owner << k)) != 0;
@@ -146,11 +146,49 @@ KOKKOS_INLINE_FUNCTION bool mesh_face_holds(const MeshTriangle<double>& t, const
   return true;
 }
 
+namespace detail {
+
+// Whether triangle (a, b, c), given relative to a cube's centre, overlaps the cube of half-width h:
+// the separating-axis test of T. Akenine-Möller, "Fast 3D triangle-box overlap testing" (J. Graphics
+// Tools 6, 2001): the box's three axes, the triangle's normal and the nine edge-axis cross products.
+// Host only (set-up); a touching configuration counts as overlapping.
+inline bool triangle_overlaps_box(const Vec3<double>& a, const Vec3<double>& b, const Vec3<double>& c, double h) {
+  const Vec3<double> v[3] = {a, b, c};
+  for (int d = 0; d < 3; ++d) {
+    const double lo = std::min({a[d], b[d], c[d]}), hi = std::max({a[d], b[d], c[d]});
+    if (lo > h || hi < -h) return false;
+  }
+  const Vec3<double> e[3] = {b - a, c - b, a - c};
+  const Vec3<double> n = cross(e[0], e[1]);
+  {
+    const double r = h * (std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z));
+    if (std::fabs(dot(n, a)) > r) return false;
+  }
+  const Vec3<double> axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (const auto& ed : e)
+    for (const auto& ax : axes) {
+      const Vec3<double> l = cross(ed, ax);
+      if (dot(l, l) == 0.0) continue;
+      double lo = 1e300, hi = -1e300;
+      for (const auto& p : v) {
+        const double s = dot(l, p);
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+      }
+      const double r = h * (std::fabs(l.x) + std::fabs(l.y) + std::fabs(l.z));
+      if (lo > r || hi < -r) return false;
+    }
+  return true;
+}
+
+}  // namespace detail
+
 // Every mesh wall of a scene: triangles and cells of all meshes in shared Views.
 template <class MemorySpace>
 struct MeshWallSet {
   int count = 0;
   Kokkos::View<MeshWall*, MemorySpace> walls;
+  Kokkos::View<MeshPose*, MemorySpace> poses;  // each wall's pose at the current step (set per step)
   Kokkos::View<MeshTriangle<double>*, MemorySpace> triangles;
   Kokkos::View<int*, MemorySpace> cell_offsets;    // cell c: [cell_offsets(c), cell_offsets(c + 1))
   Kokkos::View<int*, MemorySpace> cell_triangles;  // into triangles
@@ -220,10 +258,16 @@ MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach,
         c0[d] = std::clamp(int(std::floor(a / cell)), 0, w.dims[d] - 1);
         c1[d] = std::clamp(int(std::floor(b / cell)), 0, w.dims[d] - 1);
       }
+      // Only the cells whose box, grown by reach, the triangle itself overlaps (a long diagonal
+      // triangle misses half the cells of its bounding box).
+      const double half = 0.5 * cell + reach;
       for (int z = c0[2]; z <= c1[2]; ++z)
         for (int y = c0[1]; y <= c1[1]; ++y)
-          for (int x = c0[0]; x <= c1[0]; ++x)
+          for (int x = c0[0]; x <= c1[0]; ++x) {
+            const Vec3<double> centre = w.origin + Vec3<double>{(x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell};
+            if (!detail::triangle_overlaps_box(m.v[0] - centre, m.v[1] - centre, m.v[2] - centre, half)) continue;
             in_cell[std::size_t((z * w.dims[1] + y) * w.dims[0] + x)].push_back(tri_base + int(t));
+          }
       for (int k = 0; k < 3; ++k) m.vertex_id[k] += vertex_base;
       tris.push_back(m);
     }
@@ -248,6 +292,7 @@ MeshWallSet<MemorySpace> build_mesh_walls(const Scene& scene, double reach,
     Kokkos::deep_copy(view, h);
   };
   upload(walls, set.walls, "mesh_walls");
+  set.poses = Kokkos::View<MeshPose*, MemorySpace>("mesh_poses", walls.size());
   upload(tris, set.triangles, "mesh_triangles");
   upload(cell_offsets, set.cell_offsets, "mesh_cell_offsets");
   upload(cell_tris, set.cell_triangles, "mesh_cell_triangles");

@@ -20,6 +20,7 @@
 #include "kernels/force_accumulation.hpp"
 #include "kernels/insertion.hpp"
 #include "kernels/mesh_wall.hpp"
+#include "kernels/mesh_superquadric.hpp"
 #include "kernels/neighbor_list.hpp"
 #include "kernels/rigid_rotation.hpp"
 #include "kernels/step_stats.hpp"

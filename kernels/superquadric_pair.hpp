@@ -226,7 +226,9 @@ KOKKOS_INLINE_FUNCTION WallTouch<Real> superquadric_plane_touch(const SpeciesPar
   WallTouch<Real> t;
   const SqContactResult<Real> c = superquadric_plane_contact(shape_of(s), x, q, w.point, w.normal);
   if (!c.contact) return t;
-  const Vec3<Real> on_wall = c.point - (Real(0.5) * c.overlap) * c.normal;
+  // c.point is midway between the particle's deepest point and the wall: the wall's surface lies
+  // half an overlap further along the normal (as sphere_plane's point does).
+  const Vec3<Real> on_wall = c.point + (Real(0.5) * c.overlap) * c.normal;
   if (w.finite) {
     const Vec3<Real> d = on_wall - w.point;
     if (tabs(dot(d, w.u) + w.off_u) > w.half_u || tabs(dot(d, w.v) + w.off_v) > w.half_v) return t;
@@ -247,7 +249,7 @@ KOKKOS_INLINE_FUNCTION WallTouch<Real> superquadric_mantle_touch(const SpeciesPa
   if (!c.contact) return t;
   t.overlap = c.overlap;
   t.normal = c.normal;
-  t.point = c.point - (Real(0.5) * c.overlap) * c.normal;
+  t.point = c.point + (Real(0.5) * c.overlap) * c.normal;  // on the mantle (c.point is midway)
   // The bounding rule against the concave mantle: the bounding sphere inside the cylinder.
   r_eff = bounding_rule ? s.radius * d.radius / (d.radius - s.radius) : c.radius_a;
   return t;

@@ -475,10 +475,15 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
   const bool has_drum = has_drum_;
   const int nplanes = nplanes_;
   const int nmeshes = nmeshes_, mesh_slot0 = (has_drum_ ? 3 : 0) + nplanes_;
-  auto mwalls = meshes_.walls; auto mtris = meshes_.triangles;
+  auto mwalls = meshes_.walls; auto mtris = meshes_.triangles; auto mposes = meshes_.poses;
   auto mcell_off = meshes_.cell_offsets; auto mcell_tris = meshes_.cell_triangles;
   const MeshVertexEdges<double, mem> medges = meshes_.vertex_edges;
   const double now = time_;
+  // Each mesh's pose (a cosine and a sine for a rotating one) once per step, not per particle.
+  if (nmeshes > 0)
+    Kokkos::parallel_for(
+        "tumbler::mesh_poses", Kokkos::RangePolicy<Exec>(0, nmeshes),
+        KOKKOS_LAMBDA(int m) { mposes(m) = mesh_pose(mwalls(m), now); });
   const Real omega_d = Real(drum_omega_now_);
   const Vec3<Real> g = gravity_;
   const Real dt = dt_, half = Real(0.5) * dt_;
@@ -554,10 +559,11 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
         // of its cell, each contact turned back to the world frame relative to the particle. One
         // spring per mesh: the deepest contact carries it (so it follows the particle from
         // triangle to triangle); a second contact with the same mesh (a concave corner) is
-        // evaluated without history. Superquadrics get face contacts only (mesh_face_holds).
+        // evaluated without history. Superquadrics: faces as planes (mesh_face_holds), convex
+        // edges and vertices by the support function (kernels/mesh_superquadric.hpp).
         for (int m = 0; m < nmeshes; ++m) {
           const MeshWall mw = mwalls(m);
-          const MeshPose pose = mesh_pose(mw, now);
+          const MeshPose pose = mposes(m);
           const Vec3<Position> xbody = mesh_to_body(mw, pose, xp);
           const int cell = mw.cell_of(xbody);
           const Vec3<Real> mesh_w(pose.omega);
@@ -586,8 +592,12 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
                   pw.normal = Vec3<Real>(mesh_direction_to_world(mw, pose, tri.normal));
                   pw.point = Vec3<Real>(mesh_direction_to_world(mw, pose, (-height) * tri.normal));
                   tw = superquadric_plane_touch(s, xi, qi, pw, tw_reff, bounding_rule);
-                  if (!(tw.overlap > Real(0))) continue;
-                  if (!mesh_face_holds(tri, xbody + mesh_direction_to_body(mw, pose, Vec3<Position>(tw.point)))) continue;
+                  if (!(tw.overlap > Real(0))) continue;  // apart from the plane: from its edges too
+                  if (!mesh_face_holds(tri, xbody + mesh_direction_to_body(mw, pose, Vec3<Position>(tw.point)))) {
+                    // Beyond the face: a convex edge or vertex of this triangle, if it owns one there.
+                    tw = superquadric_mesh_feature_touch<Real>(s, qi, tri, medges, mw, pose, xbody, tw_reff, bounding_rule);
+                    if (!(tw.overlap > Real(0))) continue;
+                  }
                 }
               }
               Vec3<Real> vw(mesh_point_velocity(pose.velocity, pose.omega, mw.pivot, xp + Vec3<Position>(tw.point)));

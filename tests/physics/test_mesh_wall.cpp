@@ -425,6 +425,96 @@ TYPED_TEST(MeshWallTest, SuperquadricOnTriangulatedFloorMatchesPlane) {
   }
 }
 
+// A roof: two faces sloping down at `slope` rad from a ridge along y at z = 0 (a convex edge),
+// x in [−L, L], y in [−W, W]; and a four-sided pyramid with its apex at the origin (a convex
+// vertex). Counter-clockwise seen from above.
+Surface ridge_surface(double L, double W, double slope) {
+  Surface s;
+  const double h = -L * std::tan(slope);
+  s.v = {{-L, -W, h}, {0, -W, 0}, {L, -W, h}, {-L, W, h}, {0, W, 0}, {L, W, h}};
+  s.t = {{0, 1, 4}, {0, 4, 3}, {1, 2, 5}, {1, 5, 4}};
+  return s;
+}
+Surface apex_surface(double L, double slope) {
+  Surface s;
+  const double h = -L * std::sqrt(2.0) * std::tan(slope);
+  s.v = {{0, 0, 0}, {L, L, h}, {-L, L, h}, {-L, -L, h}, {L, -L, h}};
+  s.t = {{0, 2, 3}, {0, 3, 4}, {0, 4, 1}, {0, 1, 2}};
+  return s;
+}
+
+Scene scene_on(const Surface& surface, const std::string& name, const SpeciesSpec& species) {
+  Scene s = plane_scene(0.5, 0.5, 1e-6);
+  s.planes.clear();
+  s.species[0] = species;
+  s.meshes.push_back(mesh_from_file(write_stl(surface, name + ".stl"), name));
+  return s;
+}
+
+// (g) A superquadric meets a convex edge and a convex vertex (kernels/mesh_superquadric.hpp). A
+// sphere-shaped superquadric (a = b = c = r, n = 2) must move exactly as a sphere of radius r:
+// set on the ridge or the apex with a sideways push (1e-7 m overlap, its normal inside the
+// feature's normal cone), it bounces on the edge or vertex, rolls off onto a face and slides down,
+// so edge, vertex and face regions and the hand-over between them are all crossed. The sphere's
+// contact is exact geometry (mesh_contact.hpp); the superquadric's is Newton's solve of the
+// closest point, converged to 1e-12 of its size. Before edges and vertices were modelled the
+// superquadric fell through the ridge (no face holds a contact there). Measured: 4e-18 m in double
+// (after the superquadric's plane contact point was put on the wall surface, as the sphere's is;
+// it had been an overlap inside the wall, 5e-10 m here), 1.6e-8 m in float. Tolerance: 1e-15 m in
+// double, 1e-7 m in float (as (b)).
+TYPED_TEST(MeshWallTest, SphericalSuperquadricOnConvexEdgeAndVertexMovesAsSphere) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  const double slope = 20 * kPi / 180;
+  const SpeciesSpec ball = test::sphere_species("ball", kRadius);
+  const SpeciesSpec sq_ball = test::superquadric_species("sq_ball", kRadius, kRadius, kRadius, 2);
+  const Surface ridge = ridge_surface(8 * kRadius, 8 * kRadius, slope), apex = apex_surface(8 * kRadius, slope);
+  const struct {
+    const char* where;
+    const Surface* surface;
+    Vec3<double> dir, v0;  // from the feature to the centre; initial velocity
+  } cases[] = {
+      {"ridge", &ridge, {0.3, 0.0, std::sqrt(1 - 0.09)}, {0.05, 0.01, 0}},
+      {"apex", &apex, {0.1, 0.15, std::sqrt(1 - 0.0325)}, {0.03, 0.02, 0}},
+  };
+  for (const auto& c : cases) {
+    const Scene a = scene_on(*c.surface, std::string(c.where) + "_sphere", ball);
+    const Scene b = scene_on(*c.surface, std::string(c.where) + "_sq", sq_ball);
+    const Vec3<double> x0 = (kRadius - 1e-7) * c.dir;
+    const Gap g = compare_runs<R, E, true>(a, b, x0, c.v0, {}, 10000);
+    std::printf(
+        "[measured] sphere-shaped superquadric on the %s: %d touching steps (%d differing), max |dx| %.3g m, |dv| %.3g "
+        "m/s, |dF| %.3g N; travelled %.3g m, dropped %.3g m\n",
+        c.where, g.steps_touching, g.contact_mismatch, g.x, g.v, g.f, norm(g.last_a.x - x0), x0.z - g.last_a.x.z);
+    EXPECT_GT(g.steps_touching, 500) << c.where;  // it bounces (restitution 0.5) and slides
+    // In float the two expressions of a lift-off can round to opposite sides of zero for a step.
+    EXPECT_LE(g.contact_mismatch, sizeof(R) == 8 ? 0 : 2) << c.where;
+    EXPECT_GT(x0.z - g.last_a.x.z, 0.05 * kRadius) << c.where;  // it left the feature and went down a face
+    EXPECT_LE(g.x, sizeof(R) == 8 ? 1e-15 : 1e-7) << c.where;
+  }
+}
+
+// (h) An oblate spheroid (semi-axes 2r, 2r, r/2) lying flat on the ridge, across it, is held by
+// the edge alone: the edge's depth in it is the gap below its lowest point (the cross-section's
+// curvature radius there, a^2 / c = 8 r, exceeds the overlap), with the same R* as on a plane, so
+// set down touching by 1e-7 m it must bounce and settle exactly as on the plane z = 0. Tolerance:
+// 1e-13 m in double (measured 0), 1e-7 m in float (as (b)).
+TYPED_TEST(MeshWallTest, OblateLyingOnARidgeRestsAsOnAPlane) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  const SpeciesSpec disc = test::superquadric_species("disc", 2 * kRadius, 2 * kRadius, 0.5 * kRadius, 2);
+  Scene plane = plane_scene(0.5, 0.5, 1e-6);
+  plane.species[0] = disc;
+  const Scene ridge = scene_on(ridge_surface(8 * kRadius, 8 * kRadius, 20 * kPi / 180), "disc_ridge", disc);
+  const Gap g = compare_runs<R, E, true>(plane, ridge, {0, 0, 0.5 * kRadius - 1e-7}, {}, {}, 10000);
+  const double weight = 2500 * 4.0 / 3 * kPi * 2 * 2 * 0.5 * std::pow(kRadius, 3) * 9.81;
+  std::printf("[measured] oblate on the ridge vs the plane: max |dx| %.3g m, |dF| %.3g N (weight %.3g N), final z %.9g m\n",
+              g.x, g.f, weight, g.last_b.x.z);
+  EXPECT_EQ(g.steps_touching, 10000);
+  EXPECT_EQ(g.contact_mismatch, 0);
+  EXPECT_LE(g.x, sizeof(R) == 8 ? 1e-13 : 1e-7);
+}
+
 // A checkpoint taken while a sphere rolls on the mesh keeps the mesh's spring (a wall slot after
 // the plane's, partner −1 − slot) and the resumed run continues bit for bit: the run with a plane
 // and a mesh holds two wall slots, both written and read back.
