@@ -92,15 +92,21 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
   if (opt.frame_stride < 1) throw Error("frame stride", "is " + std::to_string(opt.frame_stride), ">= 1");
   if (opt.radial_distribution_bins < 1) throw Error("radial distribution bins", "must be >= 1");
   DrumGeometry drum;
+  std::string drum_source = "options";
   if (opt.drum) {
     drum = *opt.drum;
   } else if (traj.drum()) {
     const auto& d = *traj.drum();
     drum = DrumGeometry{d.center, d.axis, d.radius, d.length};
+    drum_source = d.source;
   } else {
-    throw Error(traj_path.string(), "has no /drum group (the scene has no drum)",
-                "a trajectory of a drum scene, or the drum geometry given in AnalyzeOptions::drum");
+    throw Error(traj_path.string(), "has no drum (no /drum group and no rotating mesh wall under /walls)",
+                "a trajectory of a scene with a [wall.drum] or a rotating [[wall.mesh]], or the drum geometry "
+                "given in AnalyzeOptions::drum");
   }
+  if (opt.verbose && drum_source != "/drum")
+    fmt::print("tumbler analyze: drum from {}: radius {:.6g} m, length {:.6g} m (the cylinder holding the mesh)\n",
+               drum_source, drum.radius, drum.length);
   drum = validated(drum);
   Vec3d gravity{0, 0, -1};
   std::string gravity_source = "default (0, 0, -1)";
@@ -253,6 +259,31 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
       h5.write(g + "/semi_minor", b);
       h5.write(g + "/angle_deg", ang);
       h5.write(g + "/species", s);
+      // Mesh walls cut by the snapshot's plane (the drum's middle), as segments x0 y0 x1 y1 in
+      // the cross-section: a lifter drum's outline at this frame's angle.
+      std::vector<double> seg;
+      for (std::size_t m = 0; m < traj.meshes().size(); ++m) {
+        const auto verts = traj.mesh_vertices(m, k);
+        std::vector<DrumCoordinates> c(verts.size());
+        for (std::size_t v = 0; v < verts.size(); ++v) c[v] = frame.coordinates(verts[v]);
+        const double mid = 0.5 * drum.length;
+        for (const auto& t : traj.meshes()[m].triangles) {
+          double pts[4];
+          int found = 0;
+          for (int e = 0; e < 3 && found < 2; ++e) {
+            const DrumCoordinates& a = c[t[e]];
+            const DrumCoordinates& b = c[t[(e + 1) % 3]];
+            const double sa = a.axial - mid, sb = b.axial - mid;
+            if ((sa < 0) == (sb < 0)) continue;  // this edge does not cross the plane
+            const double u = sa / (sa - sb);
+            pts[2 * found] = a.x + u * (b.x - a.x);
+            pts[2 * found + 1] = a.y + u * (b.y - a.y);
+            ++found;
+          }
+          if (found == 2) seg.insert(seg.end(), pts, pts + 4);
+        }
+      }
+      if (!traj.meshes().empty()) h5.write(g + "/wall_segments", seg);
     }
   }
   const std::size_t F = ser.index.size();
@@ -265,6 +296,7 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
   h5.attribute("/", "large_species", std::int64_t(roles.large));
   h5.attribute("/", "gravity", std::vector<double>(gravity.begin(), gravity.end()));
   h5.attribute("/", "gravity_source", gravity_source);
+  h5.attribute("/", "drum_source", drum_source);
   h5.attribute("/", "e_x", std::vector<double>(frame.e_x().begin(), frame.e_x().end()));
   h5.attribute("/", "e_up", std::vector<double>(frame.e_up().begin(), frame.e_up().end()));
   h5.attribute("/", "snapshot_slab_width", opt.snapshot_slab_width);

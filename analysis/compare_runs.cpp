@@ -257,7 +257,7 @@ CompareResult compare_runs(const std::string& dir_a, const std::string& dir_b, c
     throw Error("RUN_B " + dir_b, fmt::format("has {} species, RUN_A {}", sb.size(), sa.size()),
                 "runs whose species tables match (the measures compare species by index)");
   if (!A.traj.drum() || !B.traj.drum())
-    throw Error(!A.traj.drum() ? "RUN_A " + dir_a : "RUN_B " + dir_b, "has no /drum group (the scene has no drum)",
+    throw Error(!A.traj.drum() ? "RUN_A " + dir_a : "RUN_B " + dir_b, "has no drum (no /drum group and no rotating mesh wall under /walls)",
                 "runs of a drum scene: the statistical measures are taken in the drum's frame");
 
   if (ma.dt != mb.dt)

@@ -3,8 +3,10 @@
 
 namespace tumbler::app {
 
-int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride) {
+int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride,
+                const std::vector<double>& snapshot_times) {
   analysis::AnalyzeOptions o;
+  o.snapshot_times = snapshot_times;
   o.axial_bins = axial_bins;
   o.plots = plots;
   o.frame_stride = stride;

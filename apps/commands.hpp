@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace tumbler::app {
 
@@ -26,7 +27,8 @@ struct CompareOptions {
 int cmd_info();
 int cmd_run(const RunOptions& o);
 int cmd_check(const std::string& scene, const std::string& backend, int sample_steps);
-int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride);
+int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride,
+                const std::vector<double>& snapshot_times = {});
 int cmd_compare(const CompareOptions& o);
 
 // Exit codes.

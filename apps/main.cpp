@@ -44,6 +44,11 @@ int main(int argc, char** argv) {
   analyze->add_option("--axial-bins", bins, "axial bins of the segregation ratio and space-time maps")->check(CLI::PositiveNumber);
   analyze->add_option("--stride", stride, "analyse every k-th frame")->check(CLI::PositiveNumber);
   analyze->add_flag("--no-plots", no_plots, "write the numbers only");
+  std::vector<double> snapshot_times;
+  analyze->add_option("--snapshots", snapshot_times,
+                      "times (s) of the cross-section snapshots, comma-separated (default: the first and last frames)")
+      ->delimiter(',')
+      ->check(CLI::NonNegativeNumber);
 
   tumbler::app::CompareOptions co;
   auto* compare = app.add_subcommand("compare", "How two runs of one scene differ: early divergence, late statistics (exit 4 if they disagree)");
@@ -74,7 +79,7 @@ int main(int argc, char** argv) {
     if (*info) rc = tumbler::app::cmd_info();
     else if (*run) rc = tumbler::app::cmd_run(ro);
     else if (*check) rc = tumbler::app::cmd_check(check_scene, check_backend, sample);
-    else if (*analyze) rc = tumbler::app::cmd_analyze(adir, bins, !no_plots, stride);
+    else if (*analyze) rc = tumbler::app::cmd_analyze(adir, bins, !no_plots, stride, snapshot_times);
     else if (*compare) rc = tumbler::app::cmd_compare(co);
   } catch (const tumbler::Error& e) {
     fmt::print(stderr, "tumbler: error: {}\n", e.what());

@@ -2,9 +2,11 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <type_traits>
 #include <utility>
 
@@ -66,6 +68,7 @@ Handle open_group(hid_t loc, const std::string& name, const std::string& file, c
 // Reads a numeric attribute of n elements (HDF5 converts the stored type to T).
 template <class T>
 void read_attr(hid_t loc, const char* name, T* out, hsize_t n, const std::string& file, const std::string& obj) {
+  static_assert(std::is_same_v<T, double> || std::is_same_v<T, std::int64_t>, "read_attr reads double or int64");
   const std::string w = where(file, obj + " attribute " + name);
   if (H5Aexists(loc, name) <= 0) throw Error(w, "missing attribute", "the layout of docs/output.md");
   Handle a(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
@@ -191,6 +194,100 @@ std::vector<std::string> read_strings(hid_t loc, const std::string& name, hsize_
   return out;
 }
 
+// The names of the links in group g (obj, for messages).
+std::vector<std::string> member_names(hid_t g, const std::string& path, const std::string& obj) {
+  H5G_info_t info;
+  if (H5Gget_info(g, &info) < 0) throw Error(where(path, obj), "cannot list the group");
+  std::vector<std::string> names;
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t len = H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (len < 0) throw Error(where(path, obj), "cannot list the group");
+    std::string name(std::size_t(len) + 1, '\0');
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT);
+    name.resize(std::size_t(len));
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+// The cylinder that holds the first rotating mesh wall under /walls (TrajectoryDrum::source),
+// or nothing when no mesh wall rotates.
+std::optional<TrajectoryDrum> drum_from_rotating_mesh(hid_t file, const std::string& path) {
+  Handle walls = open_group(file, "walls", path, "/walls");
+  // By the index attribute (the scene's order), not by name.
+  std::vector<std::pair<std::int64_t, std::string>> rotating;
+  for (const std::string& name : member_names(walls.get(), path, "/walls")) {
+    const std::string obj = "/walls/" + name;
+    Handle g = open_group(walls.get(), name.c_str(), path, obj);
+    if (read_string_attr(g.get(), "motion", path, obj) != "rotation") continue;
+    std::int64_t index = 0;  // stored as int32; HDF5 converts
+    read_attr(g.get(), "index", &index, 1, path, obj);
+    rotating.emplace_back(index, name);
+  }
+  if (rotating.empty()) return std::nullopt;
+  std::sort(rotating.begin(), rotating.end());
+  const std::string& name = rotating.front().second;
+  const std::string obj = "/walls/" + name;
+  Handle g = open_group(walls.get(), name.c_str(), path, obj);
+  std::array<double, 3> axis{}, point{};
+  TrajectoryDrum d;
+  read_attr(g.get(), "axis", axis.data(), 3, path, obj);
+  read_attr(g.get(), "point", point.data(), 3, path, obj);
+  read_attr(g.get(), "angular_velocity", &d.angular_velocity, 1, path, obj);
+  read_attr(g.get(), "start_time", &d.start_time, 1, path, obj);
+  const double n = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+  if (!(n > 0)) throw Error(where(path, obj + " attribute axis"), "is a zero vector", "a nonzero direction");
+  for (double& c : axis) c /= n;
+  hsize_t rows = 0;
+  const auto v = read_numeric<std::array<double, 3>, double, 3>(g.get(), "vertices", &rows, false, path, obj);
+  if (v.empty()) throw Error(where(path, obj + "/vertices"), "is empty", "the mesh's vertices");
+  double lo = INFINITY, hi = -INFINITY, r2 = 0;
+  for (const auto& x : v) {
+    const double r[3] = {x[0] - point[0], x[1] - point[1], x[2] - point[2]};
+    const double s = r[0] * axis[0] + r[1] * axis[1] + r[2] * axis[2];
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+    const double p[3] = {r[0] - s * axis[0], r[1] - s * axis[1], r[2] - s * axis[2]};
+    r2 = std::max(r2, p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+  }
+  const double mid = 0.5 * (lo + hi);
+  for (int k = 0; k < 3; ++k) d.center[k] = point[k] + mid * axis[k];
+  d.axis = axis;
+  d.radius = std::sqrt(r2);
+  d.length = hi - lo;
+  d.source = obj;
+  return d;
+}
+
+// Every mesh wall under /walls, in the order of their index attributes.
+std::vector<TrajectoryMesh> read_meshes(hid_t file, const std::string& path) {
+  Handle walls = open_group(file, "walls", path, "/walls");
+  std::vector<std::pair<std::int64_t, TrajectoryMesh>> found;
+  for (const std::string& name : member_names(walls.get(), path, "/walls")) {
+    const std::string obj = "/walls/" + name;
+    Handle g = open_group(walls.get(), name.c_str(), path, obj);
+    TrajectoryMesh m;
+    m.name = name;
+    m.motion = read_string_attr(g.get(), "motion", path, obj);
+    std::int64_t index = 0;
+    read_attr(g.get(), "index", &index, 1, path, obj);
+    hsize_t rows = 0;
+    m.vertices = read_numeric<std::array<double, 3>, double, 3>(g.get(), "vertices", &rows, false, path, obj);
+    rows = 0;
+    m.triangles = read_numeric<std::array<std::int32_t, 3>, std::int32_t, 3>(g.get(), "triangles", &rows, false, path, obj);
+    for (const auto& t : m.triangles)
+      for (std::int32_t v : t)
+        if (v < 0 || std::size_t(v) >= m.vertices.size())
+          throw Error(where(path, obj + "/triangles"), "refers to vertex " + std::to_string(v),
+                      "0 to " + std::to_string(m.vertices.size()) + " - 1 (rows of vertices)");
+    found.emplace_back(index, std::move(m));
+  }
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<TrajectoryMesh> out;
+  for (auto& f : found) out.push_back(std::move(f.second));
+  return out;
+}
+
 std::string frame_name(std::int64_t k) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%06lld", static_cast<long long>(k));
@@ -288,7 +385,10 @@ Trajectory open_trajectory(const std::string& path) {
     if (!(n > 0)) throw Error(where(path, "/drum attribute axis"), "is a zero vector", "a nonzero direction");
     for (double& c : d.axis) c /= n;
     t.drum_ = d;
+  } else if (link_exists(t.file_, "walls")) {
+    t.drum_ = drum_from_rotating_mesh(t.file_, path);
   }
+  if (link_exists(t.file_, "walls")) t.meshes_ = read_meshes(t.file_, path);
   t.frame_count();  // checks /frames and its count now, so a broken file fails at open
   return t;
 }
@@ -349,6 +449,26 @@ TrajectoryFrame Trajectory::read_frame(std::int64_t k, unsigned fields) const {
                   "particle " + std::to_string(i) + " has species " + std::to_string(f.species[i]),
                   "0 to " + std::to_string(s - 1) + " (rows of /species)");
   return f;
+}
+
+std::vector<std::array<double, 3>> Trajectory::mesh_vertices(std::size_t m, std::int64_t k) const {
+  QuietHdf5 quiet;
+  if (m >= meshes_.size())
+    throw Error(path_, "mesh wall " + std::to_string(m) + " requested",
+                meshes_.empty() ? "none: the scene has no mesh walls" : "0 to " + std::to_string(meshes_.size() - 1));
+  const TrajectoryMesh& mesh = meshes_[m];
+  if (mesh.motion == "none") return mesh.vertices;
+  const std::int64_t count = frame_count();
+  if (k < 0 || k >= count)
+    throw Error(path_, "frame " + std::to_string(k) + " requested",
+                count > 0 ? "0 to " + std::to_string(count - 1) : "none: the file has no complete frames");
+  const std::string obj = "/frames/" + frame_name(k) + "/walls/" + mesh.name;
+  Handle frames = open_group(file_, "frames", path_, "/frames");
+  Handle g = open_group(frames.get(), frame_name(k), path_, "/frames/" + frame_name(k));
+  Handle w = open_group(g.get(), "walls", path_, "/frames/" + frame_name(k) + "/walls");
+  Handle gm = open_group(w.get(), mesh.name, path_, obj);
+  hsize_t rows = mesh.vertices.size();
+  return read_numeric<std::array<double, 3>, double, 3>(gm.get(), "vertices", &rows, true, path_, obj);
 }
 
 }  // namespace tumbler::io

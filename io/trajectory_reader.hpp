@@ -34,6 +34,20 @@ struct TrajectoryDrum {
   double radius = 0, length = 0;
   double angular_velocity = 0;  // rad/s about +axis
   double start_time = 0;        // s
+  // Where the geometry comes from: "/drum" (the scene's analytic [wall.drum]) or, in a scene
+  // without one, "/walls/NAME" — the first mesh wall that rotates, its axis and the point on it
+  // from the mesh's motion, its radius the largest distance of a vertex from that axis, its
+  // length and centre the vertices' extent along it (a triangulated drum, with or without
+  // lifters, seen as the cylinder that holds it).
+  std::string source = "/drum";
+};
+
+// A mesh wall as written under /walls/NAME: its triangles and its vertices at rest.
+struct TrajectoryMesh {
+  std::string name;
+  std::string motion;  // "none", "rotation" or "translation"
+  std::vector<std::array<double, 3>> vertices;
+  std::vector<std::array<std::int32_t, 3>> triangles;
 };
 
 // Which per-particle datasets read_frame fills (the attributes are always read).
@@ -75,12 +89,18 @@ class Trajectory {
   const std::string& path() const { return path_; }
   const TrajectoryMetadata& metadata() const { return metadata_; }
   const std::vector<TrajectorySpecies>& species() const { return species_; }
+  // The scene's drum: its analytic [wall.drum], else its first rotating mesh wall (see
+  // TrajectoryDrum::source); empty when it has neither.
   const std::optional<TrajectoryDrum>& drum() const { return drum_; }
   // Complete frames (the /frames count attribute); re-read on each call, so a file that a
   // running simulation is still writing shows its new frames.
   std::int64_t frame_count() const;
   // Frame k, 0 <= k < frame_count(); fields selects the datasets read.
   TrajectoryFrame read_frame(std::int64_t k, unsigned fields = kAllFields) const;
+  // The mesh walls (in the scene's order); empty when the scene has none.
+  const std::vector<TrajectoryMesh>& meshes() const { return meshes_; }
+  // Mesh m's vertices at frame k: the frame's own for a moving mesh, the rest ones otherwise.
+  std::vector<std::array<double, 3>> mesh_vertices(std::size_t m, std::int64_t k) const;
 
  private:
   friend Trajectory open_trajectory(const std::string& path);
@@ -90,6 +110,7 @@ class Trajectory {
   TrajectoryMetadata metadata_;
   std::vector<TrajectorySpecies> species_;
   std::optional<TrajectoryDrum> drum_;
+  std::vector<TrajectoryMesh> meshes_;
 };
 
 // Opens path read-only (without HDF5 file locking, so a running simulation's file can be read)

@@ -147,7 +147,15 @@ def main():
             x, y = g["x"][()], g["y"][()]
             sp = g["species"][()].astype(int)
             fig, ax = plt.subplots(figsize=(5.6, 5.6))
-            ax.add_patch(plt.Circle((0, 0), R, fill=False, color="k", lw=1.2))
+            if "wall_segments" in g:
+                # Mesh walls cut by the cross-section (a lifter drum's outline); the circle is the
+                # cylinder holding them.
+                ax.add_patch(plt.Circle((0, 0), R, fill=False, color="0.7", lw=0.8, ls="--"))
+                sg = g["wall_segments"][()].reshape(-1, 4)
+                for x0, y0, x1, y1 in sg:
+                    ax.plot([x0, x1], [y0, y1], color="k", lw=1.2)
+            else:
+                ax.add_patch(plt.Circle((0, 0), R, fill=False, color="k", lw=1.2))
             colours = [COLOURS[s % len(COLOURS)] for s in sp]
             if len(x):
                 ec = EllipseCollection(2 * g["semi_major"][()], 2 * g["semi_minor"][()], g["angle_deg"][()],

@@ -149,4 +149,96 @@ TEST(RunMeshOutput, TrajectoryHasTheMeshesWhereTheyMoved) {
   EXPECT_EQ(steps.back().triangles, (std::map<std::string, long long>{{"floor", 2}, {"paddle", 2}}));
 }
 
+// A drum made of a mesh: 12 facets round +y (vertices at R = 0.05 m, length 0.02 m, open ends),
+// turning at 10 rad/s from t = 0, with two beads in it. `tumbler analyze` takes the drum from the
+// rotating mesh (radius R, length 0.02 m) and cuts the mesh with each snapshot's plane (the
+// drum's middle): every facet gives two segments (its two triangles), 24 in all, whose ends lie on
+// the facet's edges at radius R or on its diagonal at R cos(pi / 12); in the cross-section they
+// turn with the drum by 10 t. Tolerance 1e-12 m on lengths, 1e-9 rad on angles.
+TEST(RunMeshOutput, AnalyzeCutsTheMeshDrumInItsSnapshots) {
+  const fs::path dir = fresh_dir("run_mesh_output", "analyze");
+  const int n = 12;
+  const double R = 0.05, L = 0.02, pi = 3.141592653589793;
+  std::vector<std::array<std::array<double, 3>, 3>> facets;
+  for (int k = 0; k < n; ++k) {
+    const double a0 = 2 * pi * k / n + pi / n, a1 = 2 * pi * (k + 1) / n + pi / n;
+    const std::array<double, 3> p0{R * std::cos(a0), -0.5 * L, R * std::sin(a0)}, p1{R * std::cos(a1), -0.5 * L, R * std::sin(a1)};
+    const std::array<double, 3> q0{p0[0], 0.5 * L, p0[2]}, q1{p1[0], 0.5 * L, p1[2]};
+    facets.push_back({p0, q1, p1});  // normals towards the axis
+    facets.push_back({p0, q0, q1});
+  }
+  write_stl(dir / "drum.stl", facets);
+  std::ofstream(dir / "scene.toml") << R"(
+[simulation]
+dt = 1e-5
+end_time = 0.02
+gravity = [0, 0, -9.81]
+
+[[material]]
+name = "steel"
+youngs_modulus = 1e7
+
+[[species]]
+name = "small"
+shape = "sphere"
+radius = 0.002
+count = 0
+
+[[species]]
+name = "large"
+shape = "sphere"
+radius = 0.003
+count = 0
+
+[[particle]]
+species = "small"
+position = [0.0, 0.0, -0.04]
+
+[[particle]]
+species = "large"
+position = [0.01, 0.0, -0.04]
+
+[[wall.mesh]]
+name = "drum"
+file = "drum.stl"
+motion = "rotation"
+axis = [0, 1, 0]
+point = [0, 0, 0]
+angular_velocity = 10.0
+
+[output]
+every = 0.005
+)";
+  auto r = run_tumbler("run " + (dir / "scene.toml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.rc, 0) << r.out;
+  r = run_tumbler("analyze " + (dir / "out").string() + " --no-plots --snapshots 0,0.015");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("drum from /walls/drum: radius 0.05 m, length 0.02 m"), std::string::npos) << r.out;
+  const hid_t f = H5Fopen((dir / "out" / "analysis" / "analysis.h5").string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  for (const auto& [frame, t] : {std::pair<const char*, double>{"000000", 0.0}, {"000003", 0.015}}) {
+    std::vector<hsize_t> dims;
+    const auto seg = read_doubles(f, std::string("/snapshots/") + frame + "/wall_segments", dims);
+    ASSERT_EQ(seg.size(), 4u * 2 * n) << frame;
+    int on_edges = 0;
+    for (std::size_t i = 0; i < seg.size(); i += 2) {
+      const double rho = std::hypot(seg[i], seg[i + 1]);
+      if (std::abs(rho - R) < 1e-12) {
+        // A facet edge. Turning about +y by 10 t takes a world point at angle a (x = R cos a,
+        // z = R sin a) to a − 10 t; seen from +y with x along e_up × axis = (−1, 0, 0) and
+        // height z, world angle a shows at pi − a. So pi − (shown angle) + 10 t is a rest angle
+        // (2k + 1) pi / n.
+        const double a = pi - std::atan2(seg[i + 1], seg[i]) + 10.0 * t - pi / n;
+        const double k = a / (2 * pi / n);
+        EXPECT_NEAR(k, std::round(k), 1e-9 * n) << frame << " end " << i / 2;
+        ++on_edges;
+      } else {
+        EXPECT_NEAR(rho, R * std::cos(pi / n), 1e-12) << frame << " end " << i / 2;
+      }
+    }
+    EXPECT_EQ(on_edges, 2 * n) << frame;  // each facet: two ends on its edges, two on its diagonal
+  }
+  H5Fclose(f);
+}
+
 }  // namespace

@@ -216,6 +216,48 @@ TEST(TrajectoryWriterMesh, ParticleReaderIgnoresTheWalls) {
   EXPECT_EQ(fr.time, kTimes[1]);
 }
 
+// A scene without [wall.drum] whose first rotating mesh is a drum: the reader gives analysis that
+// mesh's cylinder (TrajectoryDrum::source): its motion's axis, point, rate and start, the largest
+// distance of a vertex from the axis as radius, the vertices' extent along the axis as length
+// (centred). Expected values computed here from the mesh's vertices; tolerance 1e-15 m (a few
+// roundings of lengths of 0.1 m). Without a rotating mesh there is no drum.
+TEST(TrajectoryWriterMesh, FirstRotatingMeshIsTheDrumForAnalysis) {
+  const std::string dir = temp_dir("mesh_drum");
+  const std::vector<MeshSpec> meshes = three_meshes();
+  {
+    TrajectoryWriter w = TrajectoryWriter::create(dir + "/turning.h5", metadata(), one_species(), tumbler::DrumSpec{}, meshes);
+    write_frames(w, 0, 1);
+    TrajectoryWriter still = TrajectoryWriter::create(dir + "/still.h5", metadata(), one_species(), tumbler::DrumSpec{},
+                                                      {meshes[0], meshes[2]});
+    write_frames(still, 0, 1);
+  }
+  const tumbler::io::Trajectory t = tumbler::io::open_trajectory(dir + "/turning.h5");
+  ASSERT_TRUE(t.drum().has_value());
+  const tumbler::io::TrajectoryDrum& d = *t.drum();
+  const MeshSpec& paddle = meshes[1];
+  EXPECT_EQ(d.source, "/walls/paddle");
+  double lo = 1e300, hi = -1e300, rmax = 0;
+  for (const auto& v : paddle.vertices) {
+    double r[3], along = 0;
+    for (int k = 0; k < 3; ++k) r[k] = v[k] - paddle.point[k];
+    for (int k = 0; k < 3; ++k) along += r[k] * paddle.axis[k];
+    lo = std::min(lo, along);
+    hi = std::max(hi, along);
+    double p2 = 0;
+    for (int k = 0; k < 3; ++k) p2 += (r[k] - along * paddle.axis[k]) * (r[k] - along * paddle.axis[k]);
+    rmax = std::max(rmax, std::sqrt(p2));
+  }
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(d.axis[k], paddle.axis[k], 1e-15);
+    EXPECT_NEAR(d.center[k], paddle.point[k] + 0.5 * (lo + hi) * paddle.axis[k], 1e-15);
+  }
+  EXPECT_NEAR(d.radius, rmax, 1e-15);
+  EXPECT_NEAR(d.length, hi - lo, 1e-15);
+  EXPECT_EQ(d.angular_velocity, paddle.angular_velocity);
+  EXPECT_EQ(d.start_time, paddle.start_time);
+  EXPECT_FALSE(tumbler::io::open_trajectory(dir + "/still.h5").drum().has_value());
+}
+
 TEST(TrajectoryWriterMesh, AppendReadsTheMeshesBackAndCutsTheirFrames) {
   const std::string dir = temp_dir("append");
   const std::string path = dir + "/trajectory.h5";
