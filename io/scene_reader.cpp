@@ -797,14 +797,6 @@ void read_meshes(const Section& wall, Scene& sc) {
     for (const auto& w : mesh.warnings) sc.warnings.push_back(fmt::format("{} (\"{}\"): {}", path, m.name, w));
     m.vertices = std::move(mesh.vertices);
     m.triangles = std::move(mesh.triangles);
-    // Superquadrics touch a mesh's faces only: say where that leaves them without a contact.
-    bool has_sq = false;
-    for (const auto& sp : sc.species) has_sq = has_sq || sp.shape == ShapeKind::Superquadric;
-    if (has_sq && mesh.convex_or_open_edges > 0)
-      sc.warnings.push_back(fmt::format(
-          "{} (\"{}\"): superquadric species touch mesh faces only; its {} convex or open edges (and their vertices) "
-          "give them no contact, so a superquadric may cut into such an edge (spheres get edge and vertex contacts)",
-          path, m.name, mesh.convex_or_open_edges));
     sc.meshes.push_back(std::move(m));
   }
 }

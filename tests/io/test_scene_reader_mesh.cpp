@@ -141,19 +141,4 @@ TEST(SceneReaderMesh, BadInputsNameTheKey) {
   }
 }
 
-// Superquadrics touch mesh faces only: a mesh with convex or open edges gets a warning saying so
-// (the test triangle has three open edges).
-TEST(SceneReaderMesh, SuperquadricSpeciesAreWarnedOfFaceOnlyContacts) {
-  const std::string head = std::string(kHead) +
-                           "[[species]]\nname = \"box\"\nshape = \"superquadric\"\nsemi_axes = [0.002, 0.002, 0.002]\n"
-                           "blockiness = [4, 4]\nmaterial = \"glass\"\ncount = 0\n";
-  const Scene s = load("[[wall.mesh]]\nname = \"floor\"\nfile = \"meshes/tri.stl\"\nmaterial = \"glass\"\n", head);
-  bool warned = false;
-  for (const auto& w : s.warnings)
-    warned =
-        warned || (w.find("wall.mesh[0] (\"floor\")") != std::string::npos &&
-                   w.find("faces only") != std::string::npos && w.find("3 convex or open edges") != std::string::npos);
-  EXPECT_TRUE(warned);
-}
-
 }  // namespace

@@ -1,9 +1,16 @@
 #!/usr/bin/env python3
-"""Writes scenes/meshes/drum_lifters.stl: a closed drum about +y (inner radius R, length L) with
-four rectangular lifters (height H into the drum, width W, full length), all normals pointing
-into the drum. The end caps triangulate the cross-section by ear clipping. Usage: make_drum_lifters_stl.py [output path]."""
+"""Writes a closed drum about +y as an ASCII STL (inner radius R, length L, centred on the origin),
+optionally with rectangular lifters (height H into the drum, width W, full length), all normals
+pointing into the drum. The end caps of a drum with lifters triangulate the cross-section by ear
+clipping; a plain drum's caps are a fan about the axis. The mantle's
+vertices lie on the circle of radius R (as a CAD export's do), so its flat facets come within
+R cos(pi / facets) of the axis.
+
+  make_drum_stl.py                       scenes/meshes/drum_lifters.stl (4 lifters, R 75 mm, L 50 mm)
+  make_drum_stl.py --lifters 0 --facets 96 --radius 0.05 --length 0.03 scenes/meshes/demo_drum.stl
+"""
+import argparse
 import math
-import sys
 
 R, L, H, W = 0.075, 0.05, 0.01, 0.008  # m
 LIFTERS, ARC_SEGMENTS = 4, 16          # mantle facets between two lifters
@@ -12,6 +19,9 @@ LIFTERS, ARC_SEGMENTS = 4, 16          # mantle facets between two lifters
 def profile():
     """The inner outline in the x-z plane as (x, z) points, going once round the axis."""
     pts = []
+    if LIFTERS == 0:
+        return [(R * math.cos(2 * math.pi * j / ARC_SEGMENTS), R * math.sin(2 * math.pi * j / ARC_SEGMENTS))
+                for j in range(ARC_SEGMENTS)]
     half = math.asin(0.5 * W / R)  # angle of a lifter's foot seen from the axis
     for k in range(LIFTERS):
         c = 2 * math.pi * k / LIFTERS
@@ -69,9 +79,17 @@ def triangles():
         # outline edge: (-dz, dx). The caps face the drum's middle.
         inside = (-(zb - za), 0.0, xb - xa)
         tris += [(a0, b0, b1, inside), (a0, b1, a1, inside)]
-    for i, j, k in ear_clip(pts):  # the end caps
-        for y, up in ((y0, 1.0), (y1, -1.0)):
-            tris.append(tuple((pts[m][0], y, pts[m][1]) for m in (i, j, k)) + ((0.0, up, 0.0),))
+    if LIFTERS == 0:
+        # A plain drum's caps: a fan about the axis, so each triangle stays within one sector
+        # (compact bounding boxes: a particle near a cap meets a few of them, not all).
+        for i in range(n):
+            (xa, za), (xb, zb) = pts[i], pts[(i + 1) % n]
+            for y, up in ((y0, 1.0), (y1, -1.0)):
+                tris.append(((0.0, y, 0.0), (xa, y, za), (xb, y, zb), (0.0, up, 0.0)))
+    else:
+        for i, j, k in ear_clip(pts):  # the end caps
+            for y, up in ((y0, 1.0), (y1, -1.0)):
+                tris.append(tuple((pts[m][0], y, pts[m][1]) for m in (i, j, k)) + ((0.0, up, 0.0),))
     out = []
     for a, b, c, inward in tris:
         e1 = [b[i] - a[i] for i in range(3)]
@@ -84,15 +102,33 @@ def triangles():
 
 
 def main():
-    path = sys.argv[1] if len(sys.argv) > 1 else "scenes/meshes/drum_lifters.stl"
+    global R, L, H, W, LIFTERS, ARC_SEGMENTS
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("output", nargs="?", default="scenes/meshes/drum_lifters.stl")
+    ap.add_argument("--radius", type=float, default=R, help="inner radius (m)")
+    ap.add_argument("--length", type=float, default=L, help="length along the axis (m)")
+    ap.add_argument("--lifters", type=int, default=LIFTERS, help="number of lifters (0: a plain drum)")
+    ap.add_argument("--lifter-height", type=float, default=H, help="how far a lifter reaches in (m)")
+    ap.add_argument("--lifter-width", type=float, default=W, help="a lifter's width (m)")
+    ap.add_argument("--facets", type=int, default=None,
+                    help="mantle facets: between two lifters (default 16), or round a plain drum (default 96)")
+    a = ap.parse_args()
+    R, L, H, W, LIFTERS = a.radius, a.length, a.lifter_height, a.lifter_width, a.lifters
+    ARC_SEGMENTS = a.facets if a.facets is not None else (96 if LIFTERS == 0 else 16)
+    if not (R > 0 and L > 0) or LIFTERS < 0 or ARC_SEGMENTS < (3 if LIFTERS == 0 else 1):
+        ap.error("need radius > 0, length > 0, lifters >= 0 and at least 3 facets round a plain drum")
+    if LIFTERS > 0 and not (0 < H < R and 0 < W < 2 * R):
+        ap.error("need 0 < lifter height < radius and 0 < lifter width < 2 radius")
+    path = a.output
+    name = path.rsplit("/", 1)[-1].rsplit(".", 1)[0]
     with open(path, "w") as f:
-        f.write("solid drum_lifters\n")
+        f.write("solid %s\n" % name)
         for tri in triangles():
             f.write("facet normal 0 0 0\nouter loop\n")
             for v in tri:
                 f.write("vertex {:.9g} {:.9g} {:.9g}\n".format(*v))
             f.write("endloop\nendfacet\n")
-        f.write("endsolid drum_lifters\n")
+        f.write("endsolid %s\n" % name)
 
 
 if __name__ == "__main__":
