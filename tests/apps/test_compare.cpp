@@ -46,9 +46,16 @@ std::vector<double> values_of(const std::string& json, const std::string& key) {
 
 const std::string scene = std::string(TUMBLER_SOURCE_DIR) + "/tests/apps/compare_drum.toml";
 
+// The two runs part within 0.1 s (contacts amplify round-off; the default OpenMP accumulation is
+// not even reproducible run to run), so their late statistics are two samples of the same flow,
+// and each quantity's difference is a draw of about N(0, sigma). At the default 3 sigma the five
+// quantities together would fail about 1.3% of agreeing pairs: measured |difference| / tolerance
+// over seeds 1-8 and 11 of this scene, 45 values, median 0.17, largest 0.75, one CI run at 1.05 in
+// Lacey. At 4 sigma that chance is 3e-4, while the faster drum below still differs by 17 sigma in
+// kinetic energy (measured; it exits 4 at 3 and at 4 sigma).
 void serial_against_openmp_agrees(const fs::path& dir) {
   const fs::path out = dir / "cmp";
-  const Result r = run("compare " + (dir / "serial").string() + " " + (dir / "openmp").string() + " --out " + out.string());
+  const Result r = run("compare " + (dir / "serial").string() + " " + (dir / "openmp").string() + " --out " + out.string() + " --sigmas 4");
   ASSERT_EQ(r.rc, 0) << r.out;
   for (const char* s : {"Divergence", "Statistics", "kinetic_energy", "angle_of_repose", "axial_segregation_ratio",
                         "radial_segregation_index", "lacey_index", "tolerance", "AGREE"})
