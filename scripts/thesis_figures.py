@@ -5,17 +5,21 @@
 
 RUNS_DIR holds one folder per run (run_c_pp, run_c_spbo, ..., run_a, run_b), each analysed by
 `tumbler analyze` (scripts/reproduce does it when a run finishes; run `tumbler analyze DIR` by
-hand for one still running). OUT_DIR (default docs/thesis) receives small PNGs and CSVs:
+hand for one still running). OUT_DIR (default docs/thesis) receives small PNGs and CSVs; a
+figure whose runs are absent is left as it is, and runs.csv keeps the rows of absent runs:
 
   run_c_radial_index.png / .csv       Delta^seg against time, the four Run C mixtures (fig. 4.7),
                                       second seeds dotted, each with its Poisson floor
   run_c_concentration.png / .csv      small particles per unit area at 0.64 R and R (fig. 4.9)
   run_c_radial_distribution.png       small and large per unit area against r/R when the drum
                                       starts and at the end, 1 s of frames each (fig. 4.10)
-  run_c_fill.png                      the same for the two mixtures run at the thesis's fill
+  run_c_fill_*.png / .csv             the same for the four mixtures at the thesis's fill
+                                      (thesis_run_c_*_fill.toml)
   run_a_radial_index.png              Delta^seg of Run A (fig. 4.1)
   run_b_axial.png                     axial segregation ratio against revolutions (fig. 4.3)
   run_b_angle_of_repose.png           angle of repose of each size against revolutions (fig. 4.6)
+  run_b_blocks.csv                    axial ratio and each size's angle over blocks of 5 turns
+  run_b_space_time_*.png              the space-time maps of tumbler analyze (figs. 4.4, 4.5)
   runs.csv                            per run: particles, simulated time reached, last frame's
                                       indices (means over the last quarter of the run)
 
@@ -39,7 +43,11 @@ MIXTURES = [
     ("run_c_sobp", "small oblate–big prolate", "C2"),
     ("run_c_oo", "oblate–oblate", "C3"),
 ]
-SEEDS = {"run_c_pp": "run_c_pp_seed2", "run_c_oo": "run_c_oo_seed2"}
+SEEDED = ("run_c_pp", "run_c_oo")  # the mixtures also run on a second seed (run_c_pp_seed2, ...)
+
+
+def seed_run(name, suffix):
+    return name + suffix + "_seed2" if name in SEEDED else None
 
 
 def table(path):
@@ -138,13 +146,21 @@ def save(fig, out, name):
     plt.close(fig)
 
 
-def run_c(runs, out, summary):
+def run_c(runs, out, summary, suffix=""):
+    """The four Run C mixtures of one set: suffix "" the reduced drum (thesis_run_c_*_reduced.toml),
+    "_fill" the drum at the thesis's fill (thesis_run_c_*_fill.toml). Skipped when none ran."""
+    mixtures = [(name + suffix, label, colour) for name, label, colour in MIXTURES]
+    seeds = {name + suffix: seed_run(name, suffix) for name, _, _ in MIXTURES}
+    if not any(analysis(runs, name, "radial_segregation.csv") for name, _, _ in mixtures):
+        return
+    tag = "run_c" + suffix
+    where = " at the thesis's fill" if suffix else ""
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    with open(os.path.join(out, "run_c_radial_index.csv"), "w") as f:
+    with open(os.path.join(out, tag + "_radial_index.csv"), "w") as f:
         f.write("# Delta^seg (thesis eq. 4.2) against time; floor: Poisson expectation of a random mixture\n")
         f.write("run,time_s,revolutions,radial_segregation_index,poisson_floor\n")
-        for name, label, colour in MIXTURES:
-            for run, style in ((name, "-"), (SEEDS.get(name), ":")):
+        for name, label, colour in mixtures:
+            for run, style in ((name, "-"), (seeds.get(name), ":")):
                 if not run:
                     continue
                 ri = radial_index(runs, run)
@@ -161,15 +177,15 @@ def run_c(runs, out, summary):
     ax.text(1.55, ax.get_ylim()[1] * 0.97, "drum starts", fontsize=7, va="top", color="0.4")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("radial segregation index Δ^seg")
-    ax.set_title("Run C: Δ^seg (eq. 4.2), dashed: random-mixture floor")
+    ax.set_title("Run C" + where + ": Δ^seg (eq. 4.2), dashed: random-mixture floor", fontsize=10)
     ax.legend(fontsize=7)
-    save(fig, out, "run_c_radial_index.png")
+    save(fig, out, tag + "_radial_index.png")
 
     fig, axes = plt.subplots(2, 2, figsize=(8, 6), sharex=True)
-    with open(os.path.join(out, "run_c_concentration.csv"), "w") as f:
+    with open(os.path.join(out, tag + "_concentration.csv"), "w") as f:
         f.write("# small particles per unit area (1/m^2) in the annuli at 0.64 R and at R (width 0.1 R)\n")
         f.write("run,time_s,small_per_area_0.64R,small_per_area_R,large_per_area_0.64R,large_per_area_R\n")
-        for (name, label, colour), ax in zip(MIXTURES, axes.flat):
+        for (name, label, colour), ax in zip(mixtures, axes.flat):
             rows = analysis(runs, name, "concentration_at_radii.csv")
             ax.set_title(label, fontsize=9)
             if not rows:
@@ -199,7 +215,7 @@ def run_c(runs, out, summary):
         ax.set_xlabel("time (s)")
     for ax in axes[:, 0]:
         ax.set_ylabel("small per m² (solid); large, right axis (dotted)", fontsize=7)
-    save(fig, out, "run_c_concentration.png")
+    save(fig, out, tag + "_concentration.png")
 
     # Radial distributions when the drum starts (the bed has settled) and at the end, each the
     # mean of 1 s of frames (analysis.h5 holds every frame's).
@@ -207,7 +223,7 @@ def run_c(runs, out, summary):
     import numpy as np
 
     fig, axes = plt.subplots(2, 2, figsize=(8, 6), sharex=True)
-    for (name, label, colour), ax in zip(MIXTURES, axes.flat):
+    for (name, label, colour), ax in zip(mixtures, axes.flat):
         path = os.path.join(runs, name, "analysis", "analysis.h5")
         ax.set_title(label, fontsize=9)
         if not os.path.exists(path):
@@ -217,66 +233,24 @@ def run_c(runs, out, summary):
             edges = f["radial_distribution/edges"][()]
             R = edges[-1]
             r = 0.5 * (edges[1:] + edges[:-1]) / R
+            area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+            inner = edges[1:] <= 0.2 * R + 1e-12
             for kind, c in (("small", "C0"), ("large", "C3")):
                 d = f[f"radial_distribution/{kind}_per_area"][()]
                 first = d[(t >= 1.5) & (t < 2.5)].mean(axis=0)
                 last = d[t > t[-1] - 1.0].mean(axis=0)
                 ax.plot(r, first, ":", color=c, lw=1, label=f"{kind}, t = 1.5–2.5 s")
                 ax.plot(r, last, "-", color=c, lw=1.2, label=f"{kind}, last 1 s")
+                if inner.any():  # per unit area within 0.2 R (the thesis's fig. 4.15 near the core)
+                    entry = summary.setdefault(name, {})
+                    entry[kind + "_within_0.2R_first"] = float((first * area)[inner].sum() / area[inner].sum())
+                    entry[kind + "_within_0.2R_last"] = float((last * area)[inner].sum() / area[inner].sum())
         ax.legend(fontsize=6)
     for ax in axes[1]:
         ax.set_xlabel("r / R")
     for ax in axes[:, 0]:
         ax.set_ylabel("particles per m²")
-    save(fig, out, "run_c_radial_distribution.png")
-
-
-def run_c_fill(runs, out, summary):
-    """The two mixtures at the thesis's fill (thesis_run_c_*_fill.toml): Delta^seg with its floor,
-    small per unit area at 0.64 R and R, radial distributions when the drum starts and at the end."""
-    import h5py
-    import numpy as np
-
-    pairs = [("run_c_pp_fill", "prolate–prolate, thesis fill", "C0"),
-             ("run_c_spbo_fill", "small prolate–big oblate, thesis fill", "C1")]
-    fig, axes = plt.subplots(2, 2, figsize=(8, 6))
-    for col, (name, label, colour) in enumerate(pairs):
-        ri = radial_index(runs, name)
-        ax = axes[0, col]
-        ax.set_title(label, fontsize=9)
-        if not ri:
-            continue
-        rows, t, d, fl = ri
-        ax.plot(t, d, color=colour, lw=1.2, label="Δ^seg")
-        ax.plot(t, fl, "--", color=colour, lw=0.7, label="random-mixture floor")
-        ax.axvline(1.5, color="0.6", lw=0.8)
-        ax.set_xlabel("time (s)", fontsize=8)
-        ax.legend(fontsize=6)
-        entry = index_summary(t, d, fl)
-        conc = analysis(runs, name, "concentration_at_radii.csv")
-        if conc:
-            keys = conc[0].keys()
-            tc = [r["time_s"] for r in conc]
-            for key, prefix in (("small_064", "small_per_area_r0.64"), ("small_R", "small_per_area_r1")):
-                colname = next(k for k in keys if k.startswith(prefix))
-                slope, se, first, last = trend(tc, [r[colname] for r in conc], 2.0, 2.0)
-                entry.update({key + "_first_block": first, key + "_last_block": last,
-                              key + "_slope_per_s": slope, key + "_slope_se": se})
-        summary[name] = entry
-        path = os.path.join(runs, name, "analysis", "analysis.h5")
-        ax = axes[1, col]
-        with h5py.File(path, "r") as f:
-            tt = f["frames/time"][()]
-            edges = f["radial_distribution/edges"][()]
-            r = 0.5 * (edges[1:] + edges[:-1]) / edges[-1]
-            for kind, c in (("small", "C0"), ("large", "C3")):
-                dd = f[f"radial_distribution/{kind}_per_area"][()]
-                ax.plot(r, dd[(tt >= 1.5) & (tt < 2.5)].mean(axis=0), ":", color=c, lw=1, label=f"{kind}, t = 1.5–2.5 s")
-                ax.plot(r, dd[tt > tt[-1] - 1.0].mean(axis=0), "-", color=c, lw=1.2, label=f"{kind}, last 1 s")
-        ax.set_xlabel("r / R", fontsize=8)
-        ax.set_ylabel("particles per m²", fontsize=8)
-        ax.legend(fontsize=6)
-    save(fig, out, "run_c_fill.png")
+    save(fig, out, tag + "_radial_distribution.png")
 
 
 def run_a(runs, out, summary):
@@ -321,6 +295,30 @@ def run_b(runs, out, summary):
         for k in rows[0]:
             if k.startswith("angle_") and k.endswith("_deg"):
                 summary.setdefault("run_b", {})[k] = late_mean(rev, [r[k] for r in rows])
+    # Means over blocks of 5 turns from the start of rotation: the axial ratio and each size's
+    # angle of repose (does the difference between the sizes grow with the turns? fig. 4.6).
+    axial = analysis(runs, "run_b", "axial_segregation.csv")
+    if axial and rows:
+        keys = [k for k in rows[0] if k.startswith("angle_") and k.endswith("_deg")]
+        with open(os.path.join(out, "run_b_blocks.csv"), "w") as f:
+            f.write("# Run B: means over blocks of 5 revolutions (frames with revolutions in [first, last), turning)\n")
+            f.write("first_rev,last_rev,frames,axial_segregation_ratio," + ",".join(keys) + "\n")
+            b = 0.0
+            while b < axial[-1]["revolutions"]:
+                a_sel = [r["axial_segregation_ratio"] for r in axial if b <= r["revolutions"] < b + 5 and r["revolutions"] > 0]
+                r_sel = [r for r in rows if b <= r["revolutions"] < b + 5 and r["revolutions"] > 0]
+                if a_sel:
+                    means = [sum(r[k] for r in r_sel) / len(r_sel) if r_sel else float("nan") for k in keys]
+                    f.write(f"{b:g},{b + 5:g},{len(a_sel)},{sum(a_sel) / len(a_sel):.4f}," +
+                            ",".join(f"{m:.3f}" for m in means) + "\n")
+                b += 5
+    # The space-time maps drawn by tumbler analyze (figs. 4.4, 4.5).
+    import shutil
+
+    for name in ("space_time_large_mass_fraction.png", "space_time_total_mass.png"):
+        src = os.path.join(runs, "run_b", "analysis", name)
+        if os.path.exists(src):
+            shutil.copyfile(src, os.path.join(out, "run_b_" + name))
 
 
 def snapshots(runs, out, name, label):
@@ -379,15 +377,23 @@ def main():
     os.makedirs(out, exist_ok=True)
     summary = {}
     run_c(runs, out, summary)
-    run_c_fill(runs, out, summary)
+    run_c(runs, out, summary, "_fill")
     run_a(runs, out, summary)
     run_b(runs, out, summary)
     for name, label, _ in MIXTURES:
         snapshots(runs, out, name, "Run C " + label + ": first and last snapshot")
+        snapshots(runs, out, name + "_fill", "Run C " + label + " at the thesis's fill: first and last snapshot")
     snapshots(runs, out, "run_a", "Run A: first and last snapshot")
     side_view(runs, out, "run_b")
+    # runs.csv keeps the rows of runs not present this time (a set may be run in several sittings).
+    path = os.path.join(out, "runs.csv")
+    if os.path.exists(path):
+        for row in table(path):
+            run = row.pop("run")
+            if run not in summary:
+                summary[run] = {k: v for k, v in row.items() if isinstance(v, float) and not math.isnan(v)}
     keys = sorted({k for v in summary.values() for k in v})
-    with open(os.path.join(out, "runs.csv"), "w") as f:
+    with open(path, "w") as f:
         f.write("# per run: simulated time reached (s) and means over the last quarter of it\n")
         f.write("run," + ",".join(keys) + "\n")
         for run in sorted(summary):
