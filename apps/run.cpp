@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <unistd.h>
 
 #include "apps/commands.hpp"
@@ -26,6 +27,29 @@ namespace fs = std::filesystem;
 
 namespace tumbler::app {
 namespace {
+
+// The scene text without the end_time line of its [simulation] table. A resume may change the
+// end time (to run a finished run further, or to stop it earlier) and nothing else: any other
+// difference would continue a different simulation from this state.
+std::string without_end_time(const std::string& text) {
+  std::istringstream in(text);
+  std::string line, out, table;
+  while (std::getline(in, line)) {
+    const std::size_t a = line.find_first_not_of(" \t");
+    if (a != std::string::npos && line[a] == '[') {
+      const std::size_t b = line.find(']', a);
+      table = line.substr(a + 1, b == std::string::npos ? std::string::npos : b - a - 1);
+      table.erase(0, table.find_first_not_of(" \t"));
+      table.erase(table.find_last_not_of(" \t") + 1);
+    } else if (table == "simulation" && a != std::string::npos && line.compare(a, 8, "end_time") == 0) {
+      const std::size_t e = line.find_first_not_of(" \t", a + 8);
+      if (e != std::string::npos && line[e] == '=') continue;
+    }
+    out += line;
+    out += '\n';
+  }
+  return out;
+}
 
 std::atomic<int> g_signal{0};
 extern "C" void on_signal(int s) { g_signal.store(s); }
@@ -140,7 +164,7 @@ void report_unstable(Log& log, const Scene& scene, const std::string& scene_path
     io::write_checkpoint(last_good_path, last_good);
     saved = fmt::format("the last good state, step {} (t = {:g} s), is in {} (checkpoint.h5 is left as it was).\n"
                         "  Replay from it with: tumbler run {} --out {} --resume {}\n"
-                        "  (resume needs the unchanged scene; after changing dt, start afresh)",
+                        "  (resume needs the unchanged scene, end_time aside; after changing dt, start afresh)",
                         last_good.step, last_good.time, last_good_path, scene_path, out, last_good_path);
   } catch (const std::exception& e) {
     saved = fmt::format("writing the last good state (step {}) to {} failed: {}", last_good.step, last_good_path, e.what());
@@ -166,9 +190,13 @@ int cmd_run(const RunOptions& o) {
   RunState resumed;
   if (!o.resume.empty()) {
     resumed = io::read_checkpoint(o.resume);
-    if (resumed.scene_text != scene.source_text)
+    if (without_end_time(resumed.scene_text) != without_end_time(scene.source_text))
       throw Error("--resume " + o.resume, "the checkpoint was written for a different scene text than " + o.scene,
-                  "resume with the scene file the run was started with, unchanged");
+                  "resume with the scene file the run was started with, unchanged but for simulation.end_time");
+    if (scene.simulation.end_time <= resumed.time + 0.5 * scene.simulation.dt)
+      throw Error(o.scene + " [simulation] end_time", "is " + fmt::format("{:g}", scene.simulation.end_time) +
+                  " s, not after the checkpoint's t = " + fmt::format("{:g}", resumed.time) + " s (" + o.resume + ")",
+                  "an end time later than the checkpoint's to run further");
     const std::string want = scene.simulation.precision == Precision::Double ? "double" : "float";
     if (!resumed.precision.empty() && resumed.precision != want)
       throw Error("--resume " + o.resume, "checkpoint precision '" + resumed.precision + "' differs from the scene's '" + want + "'");
@@ -234,6 +262,8 @@ int cmd_run(const RunOptions& o) {
   }
   if (o.resume.empty()) log.say(!o.quiet, "started: {} particles, {} steps of {:g} s, output in {}", engine->size(), total_steps, dt, out);
   else log.say(!o.quiet, "resumed from {} at t = {:g} s (step {}), {} particles", o.resume, engine->time(), engine->step(), engine->size());
+  if (!o.resume.empty() && resumed.scene_text != scene.source_text)
+    log.say(!o.quiet, "the scene's end_time differs from the checkpoint's scene: the run now goes on to t = {:g} s", end_time);
 
   // The state a checkpoint holds: the engine's, plus where output and checkpoints stand.
   auto current_state = [&] {

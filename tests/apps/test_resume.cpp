@@ -221,6 +221,57 @@ TEST(Resume, KilledRunResumesToTheUninterruptedResult) {
   fs::remove_all(dir);
 }
 
+// A finished run goes further when resumed with a later end_time: the 0.2 s run resumed from its
+// end checkpoint with end_time = 0.3 s ends bitwise where a straight 0.3 s run ends, with the same
+// frames. Any other change to the scene is still refused, and so is an end time that is not after
+// the checkpoint's.
+TEST(Resume, LaterEndTimeRunsAFinishedRunFurther) {
+  const fs::path dir = temp_dir("extend");
+  std::string longer = kScene;
+  longer.replace(longer.find("end_time = 0.2"), 14, "end_time = 0.3");
+  std::ofstream(dir / "long.toml") << longer;
+  std::ofstream(dir / "scene.toml") << kScene;
+  Child ref = start_tumbler({"run", (dir / "long.toml").string(), "--out", (dir / "ref").string(), "--backend", "serial", "--quiet"},
+                            dir / "ref.log");
+  ASSERT_EQ(wait_exit(ref.pid), 0) << slurp(dir / "ref.log");
+  Child a = start_tumbler({"run", (dir / "scene.toml").string(), "--out", (dir / "x").string(), "--backend", "serial", "--quiet"},
+                          dir / "a.log");
+  ASSERT_EQ(wait_exit(a.pid), 0) << slurp(dir / "a.log");
+  const std::string ckpt = (dir / "x" / "checkpoint.h5").string();
+  EXPECT_NEAR(io::read_checkpoint(ckpt).time, 0.2, 1e-9);
+
+  // Another change besides end_time: refused, the checkpoint untouched.
+  std::string other = longer;
+  other.replace(other.find("friction = 0.4"), 14, "friction = 0.5");
+  std::ofstream(dir / "other.toml") << other;
+  Child o = start_tumbler({"run", (dir / "other.toml").string(), "--out", (dir / "x").string(), "--backend", "serial", "--quiet",
+                           "--resume", ckpt},
+                          dir / "o.log");
+  EXPECT_EQ(wait_exit(o.pid), 1);
+  EXPECT_NE(slurp(dir / "o.log").find("different scene text"), std::string::npos) << slurp(dir / "o.log");
+
+  // The longer end time: the run goes on from 0.2 s to 0.3 s.
+  std::ofstream(dir / "scene.toml") << longer;
+  Child r = start_tumbler({"run", (dir / "scene.toml").string(), "--out", (dir / "x").string(), "--backend", "serial", "--resume", ckpt},
+                          dir / "r.log");
+  ASSERT_EQ(wait_exit(r.pid), 0) << slurp(dir / "r.log");
+  EXPECT_NE(slurp(dir / "r.log").find("goes on to t = 0.3 s"), std::string::npos) << slurp(dir / "r.log");
+  const RunState want = io::read_checkpoint((dir / "ref" / "checkpoint.h5").string());
+  const RunState got = io::read_checkpoint(ckpt);
+  EXPECT_NEAR(got.time, 0.3, 1e-9);
+  EXPECT_TRUE(bitwise_equal(want, got)) << "max difference " << max_state_difference(want, got);
+  EXPECT_EQ(want.frames_written, got.frames_written);
+
+  // Back to 0.2 s: not after the checkpoint's 0.3 s.
+  std::ofstream(dir / "scene.toml") << kScene;
+  Child e = start_tumbler({"run", (dir / "scene.toml").string(), "--out", (dir / "x").string(), "--backend", "serial", "--quiet",
+                           "--resume", ckpt},
+                          dir / "e.log");
+  EXPECT_EQ(wait_exit(e.pid), 1);
+  EXPECT_NE(slurp(dir / "e.log").find("not after the checkpoint's t = 0.3 s"), std::string::npos) << slurp(dir / "e.log");
+  fs::remove_all(dir);
+}
+
 TEST(Resume, SigintAndSigtermCheckpointAndSayHowToResume) {
   for (int sig : {SIGINT, SIGTERM}) {
     const fs::path dir = temp_dir("sig" + std::to_string(sig));
