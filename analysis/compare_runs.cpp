@@ -42,11 +42,14 @@ bool same_leaf(const toml::node& a, const toml::node& b) {
   return leaf_text(a) == leaf_text(b);
 }
 
-// Key paths where two parsed scenes differ; [simulation] precision is not part of the scene's
-// identity (float against double is one of the comparisons this command exists for).
+// Key paths where two parsed scenes differ. Not part of the scene's identity: [simulation]
+// precision (float against double is one of the comparisons this command exists for) and
+// end_time (only the common frames are compared; a run taken further by a resume keeps its scene).
+bool not_identity(const std::string& path) { return path == "simulation.precision" || path == "simulation.end_time"; }
+
 void diff_nodes(const toml::node& a, const toml::node& b, const std::string& path, std::vector<std::string>& out) {
   if (out.size() >= kMaxSceneDifferences) return;
-  if (path == "simulation.precision") return;
+  if (not_identity(path)) return;
   if (a.is_table() && b.is_table()) {
     const toml::table& ta = *a.as_table();
     const toml::table& tb = *b.as_table();
@@ -54,7 +57,7 @@ void diff_nodes(const toml::node& a, const toml::node& b, const std::string& pat
     for (auto&& [k, v] : ta) {
       const toml::node* w = tb.get(k.str());
       if (!w) {
-        if (sub(k.str()) != "simulation.precision") out.push_back(sub(k.str()) + " only in RUN_A's scene");
+        if (!not_identity(sub(k.str()))) out.push_back(sub(k.str()) + " only in RUN_A's scene");
       } else {
         diff_nodes(v, *w, sub(k.str()), out);
       }
@@ -62,7 +65,7 @@ void diff_nodes(const toml::node& a, const toml::node& b, const std::string& pat
     }
     for (auto&& [k, v] : tb) {
       (void)v;
-      if (!ta.get(k.str()) && sub(k.str()) != "simulation.precision") out.push_back(sub(k.str()) + " only in RUN_B's scene");
+      if (!ta.get(k.str()) && !not_identity(sub(k.str()))) out.push_back(sub(k.str()) + " only in RUN_B's scene");
       if (out.size() >= kMaxSceneDifferences) return;
     }
     return;

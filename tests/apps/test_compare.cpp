@@ -1,7 +1,8 @@
 // tumbler compare end to end: one small drum (tests/apps/compare_drum.toml) run on Serial and on
 // OpenMP with 2 threads must agree to round-off over the first frames and statistically at the
 // end (exit 0); a run of the same drum turning twice as fast is refused as a different scene
-// and, when compared anyway, disagrees (exit 4); a directory that is not a run is a clear error.
+// and, when compared anyway, disagrees (exit 4); a shorter run of the same scene is the same
+// scene; a directory that is not a run is a clear error.
 #include <gtest/gtest.h>
 
 #include "apps/tumbler_cli.hpp"
@@ -120,6 +121,18 @@ void different_scene_is_refused_and_differs_when_forced(const fs::path& dir) {
   EXPECT_GT(mb[0], 2 * ma[0]) << "kinetic energy of the faster drum";
 }
 
+// A shorter run of the same scene (end_time 0.5 s) is the same scene: compared over the common frames.
+void shorter_run_is_the_same_scene(const fs::path& dir) {
+  const Result r = run("compare " + (dir / "serial").string() + " " + (dir / "short").string() + " --out " + (dir / "short_cmp").string());
+  EXPECT_NE(r.rc, 1) << r.out;
+  EXPECT_EQ(r.out.find("different scene"), std::string::npos) << r.out;
+  const std::string j = slurp(dir / "short_cmp" / "compare.json");
+  EXPECT_NE(j.find("\"same_scene\": true"), std::string::npos) << j;
+  // Frames 0 to 0.49 s: the short run's last frame is its end, step round(0.5 / dt) = 11,111;
+  // the long run's frame at 0.5 s is the first step at or past it, 11,112 (steps are matched).
+  EXPECT_EQ(values_of(j, "common_frames"), std::vector<double>{50});
+}
+
 void not_a_run_is_a_clear_error(const fs::path& dir) {
   const fs::path empty = dir / "empty";
   fs::create_directories(empty);
@@ -154,6 +167,11 @@ TEST(Compare, SerialAgainstOpenMP) {
   ASSERT_EQ(o.rc, 0) << o.out;
   const Result f = run("run " + (dir / "fast.toml").string() + " --out " + (dir / "fast").string() + " --backend serial --quiet");
   ASSERT_EQ(f.rc, 0) << f.out;
+  std::string shorter = slurp(scene);
+  shorter.replace(shorter.find("end_time = 1.4"), 14, "end_time = 0.5");
+  std::ofstream(dir / "short.toml") << shorter;
+  const Result sh = run("run " + (dir / "short.toml").string() + " --out " + (dir / "short").string() + " --backend serial --quiet");
+  ASSERT_EQ(sh.rc, 0) << sh.out;
   {
     SCOPED_TRACE("serial against openmp");
     serial_against_openmp_agrees(dir);
@@ -161,6 +179,10 @@ TEST(Compare, SerialAgainstOpenMP) {
   {
     SCOPED_TRACE("a different scene");
     different_scene_is_refused_and_differs_when_forced(dir);
+  }
+  {
+    SCOPED_TRACE("a shorter run of the scene");
+    shorter_run_is_the_same_scene(dir);
   }
   {
     SCOPED_TRACE("not a run");
