@@ -339,8 +339,8 @@ def snapshots(runs, out, name, label):
 
 
 def side_view(runs, out, name):
-    """Run B seen from the side: particle centres on the (axial, height) plane, first and last
-    frame, small and large coloured (the thesis's fig. 4.2)."""
+    """Run B seen from the side: particle centres on the (axial, height) plane when the drum starts
+    and at the last frame, small and large coloured (the thesis's fig. 4.2)."""
     path = os.path.join(runs, name, "trajectory.h5")
     if not os.path.exists(path):
         return
@@ -352,8 +352,10 @@ def side_view(runs, out, name):
         if n < 2:
             return
         radius = f["species/semi_axes"][()][:, 0]
+        # The settled bed when the drum starts (t = 1.5 s in the reduced scenes) and the last frame.
+        first = next((k for k in range(n) if float(f["frames/%06d" % k].attrs["time"]) >= 1.5 - 1e-9), 0)
         fig, axes = plt.subplots(2, 1, figsize=(8, 3.4), sharex=True)
-        for ax, k in zip(axes, (0, n - 1)):
+        for ax, k in zip(axes, (first, n - 1)):
             g = f["frames/%06d" % k]
             x, sp = g["position"][()], g["species"][()]
             order = np.argsort(x[:, 0])
