@@ -193,10 +193,11 @@ int cmd_run(const RunOptions& o) {
     if (without_end_time(resumed.scene_text) != without_end_time(scene.source_text))
       throw Error("--resume " + o.resume, "the checkpoint was written for a different scene text than " + o.scene,
                   "resume with the scene file the run was started with, unchanged but for simulation.end_time");
-    if (scene.simulation.end_time <= resumed.time + 0.5 * scene.simulation.dt)
+    // The same end time resumes a finished run to no effect; an earlier one cannot be reached.
+    if (scene.simulation.end_time < resumed.time - 0.5 * scene.simulation.dt)
       throw Error(o.scene + " [simulation] end_time", "is " + fmt::format("{:g}", scene.simulation.end_time) +
-                  " s, not after the checkpoint's t = " + fmt::format("{:g}", resumed.time) + " s (" + o.resume + ")",
-                  "an end time later than the checkpoint's to run further");
+                  " s, before the checkpoint's t = " + fmt::format("{:g}", resumed.time) + " s (" + o.resume + ")",
+                  "the checkpoint's end time or a later one, to run further");
     const std::string want = scene.simulation.precision == Precision::Double ? "double" : "float";
     if (!resumed.precision.empty() && resumed.precision != want)
       throw Error("--resume " + o.resume, "checkpoint precision '" + resumed.precision + "' differs from the scene's '" + want + "'");

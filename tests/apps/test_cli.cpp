@@ -129,9 +129,15 @@ TEST(Cli, ResumeRefusesADifferentScene) {
   shortrun.replace(shortrun.find("end_time = 1.6"), 14, "end_time = 0.002");
   std::ofstream(d / "short.toml") << shortrun;
   ASSERT_EQ(run("run " + (d / "short.toml").string() + " --out " + (d / "o").string() + " --quiet").rc, 0);
-  const Result r = run("run " + demo + " --out " + (d / "o").string() + " --resume " + (d / "o" / "checkpoint.h5").string());
+  // Another drum period (and the demo's end time): refused. Only end_time may change on a resume.
+  std::string other = text;
+  other.replace(other.find("period = 2.0"), 12, "period = 1.0");
+  std::ofstream(d / "other.toml") << other;
+  const Result r = run("run " + (d / "other.toml").string() + " --out " + (d / "o").string() + " --resume " +
+                       (d / "o" / "checkpoint.h5").string());
   EXPECT_EQ(r.rc, 1);
   EXPECT_NE(r.out.find("different scene"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("unchanged but for simulation.end_time"), std::string::npos) << r.out;
   fs::remove_all(d);
 }
 

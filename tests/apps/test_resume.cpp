@@ -223,8 +223,8 @@ TEST(Resume, KilledRunResumesToTheUninterruptedResult) {
 
 // A finished run goes further when resumed with a later end_time: the 0.2 s run resumed from its
 // end checkpoint with end_time = 0.3 s ends bitwise where a straight 0.3 s run ends, with the same
-// frames. Any other change to the scene is still refused, and so is an end time that is not after
-// the checkpoint's.
+// frames. Any other change to the scene is still refused, and so is an end time before the
+// checkpoint's (the checkpoint's own end time resumes a finished run to no effect).
 TEST(Resume, LaterEndTimeRunsAFinishedRunFurther) {
   const fs::path dir = temp_dir("extend");
   std::string longer = kScene;
@@ -262,13 +262,13 @@ TEST(Resume, LaterEndTimeRunsAFinishedRunFurther) {
   EXPECT_TRUE(bitwise_equal(want, got)) << "max difference " << max_state_difference(want, got);
   EXPECT_EQ(want.frames_written, got.frames_written);
 
-  // Back to 0.2 s: not after the checkpoint's 0.3 s.
+  // Back to 0.2 s: before the checkpoint's 0.3 s.
   std::ofstream(dir / "scene.toml") << kScene;
   Child e = start_tumbler({"run", (dir / "scene.toml").string(), "--out", (dir / "x").string(), "--backend", "serial", "--quiet",
                            "--resume", ckpt},
                           dir / "e.log");
   EXPECT_EQ(wait_exit(e.pid), 1);
-  EXPECT_NE(slurp(dir / "e.log").find("not after the checkpoint's t = 0.3 s"), std::string::npos) << slurp(dir / "e.log");
+  EXPECT_NE(slurp(dir / "e.log").find("before the checkpoint's t = 0.3 s"), std::string::npos) << slurp(dir / "e.log");
   fs::remove_all(dir);
 }
 
