@@ -23,6 +23,36 @@ find_package(OpenMP)
 
 message(STATUS "Kokkos ${Kokkos_VERSION} from ${Kokkos_DIR}; devices: ${Kokkos_DEVICES}")
 
+# Kokkos after 4.6.01 builds View on mdspan; with g++ 12 and [[no_unique_address]] an assignment
+# to a default-constructed View crashes (docs/kokkos.md). Probe host-only Kokkos builds of that
+# era once at configure time and stop with the remedy rather than build programs that crash.
+if(Kokkos_VERSION VERSION_GREATER 4.6.1 AND NOT CMAKE_CROSSCOMPILING
+   AND NOT Kokkos_DEVICES MATCHES "CUDA|HIP|SYCL|OPENMPTARGET|OPENACC"
+   AND NOT TUMBLER_VIEW_PROBE_PASSED STREQUAL "${Kokkos_DIR};${CMAKE_CXX_FLAGS}")
+  unset(TUMBLER_VIEW_PROBE_RUN CACHE)
+  unset(TUMBLER_VIEW_PROBE_COMPILE CACHE)
+  try_run(TUMBLER_VIEW_PROBE_RUN TUMBLER_VIEW_PROBE_COMPILE
+    ${CMAKE_BINARY_DIR}/kokkos_view_probe ${CMAKE_SOURCE_DIR}/core/kokkos_view_probe.cpp
+    LINK_LIBRARIES Kokkos::kokkos
+    CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON
+    COMPILE_OUTPUT_VARIABLE TUMBLER_VIEW_PROBE_LOG
+    RUN_OUTPUT_VARIABLE TUMBLER_VIEW_PROBE_OUT)
+  if(NOT TUMBLER_VIEW_PROBE_COMPILE)
+    message(FATAL_ERROR "core/kokkos_view_probe.cpp does not compile against Kokkos ${Kokkos_VERSION} "
+      "(${Kokkos_DIR}):\n${TUMBLER_VIEW_PROBE_LOG}")
+  elseif(NOT TUMBLER_VIEW_PROBE_RUN EQUAL 0)
+    message(FATAL_ERROR "Kokkos ${Kokkos_VERSION} (${Kokkos_DIR}) crashes when a View is assigned "
+      "to a default-constructed View (core/kokkos_view_probe.cpp: ${TUMBLER_VIEW_PROBE_RUN}, "
+      "where 0 is success), so every tumbler run would crash. This is the mdspan-based "
+      "View compiled by ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} with "
+      "[[no_unique_address]]. Rebuild Kokkos with -DKokkos_ENABLE_IMPL_VIEW_LEGACY=ON, or build "
+      "both Kokkos and Tumbler with -DCMAKE_CXX_FLAGS=-DMDSPAN_IMPL_USE_ATTRIBUTE_NO_UNIQUE_ADDRESS=0 "
+      "(docs/kokkos.md).")
+  endif()
+  message(STATUS "Kokkos View probe: assignment to a default-constructed View works")
+  set(TUMBLER_VIEW_PROBE_PASSED "${Kokkos_DIR};${CMAKE_CXX_FLAGS}" CACHE INTERNAL "")
+endif()
+
 # Warnings for the project's own code only.
 add_library(tumbler_warnings INTERFACE)
 target_compile_options(tumbler_warnings INTERFACE

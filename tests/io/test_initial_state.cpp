@@ -22,8 +22,6 @@ using tumbler::Error;
 using tumbler::Scene;
 using tumbler::io::parse_scene;
 
-const double kPi = 3.141592653589793238462643383279502884;
-
 // Two sphere species and an ellipsoid in a drum of radius 0.05 m, length 0.1 m along y; no
 // insertion, so the scene's particles are all it has.
 const char* kHead = R"(
