@@ -15,6 +15,9 @@ using Vec3d = std::array<double, 3>;
 enum class Precision { Double, Float };
 enum class ShapeKind { Sphere, Superquadric };
 enum class Accumulation { Auto, HalfAtomic, HalfScatter, Full };
+// Row kernels (sphere pairs, every list in "full" mode): one thread per row (Range) or rows of a
+// team with each row's partners over vector lanes (Team; kernels/force_accumulation.hpp).
+enum class PairPolicy { Range, Team };
 enum class DampingForm { Liggghts, Exact };    // Exact: beta calibrated so the Hertz model gives e
 enum class CurvatureRule { Mean, Gaussian, Bounding };  // effective radius of a superquadric contact
 
@@ -129,6 +132,9 @@ struct CheckpointSpec {
 struct NumericsSpec {
   double skin = -1;                 // neighbour skin (m); <0: 0.1 x smallest diameter
   Accumulation accumulation = Accumulation::Auto;
+  PairPolicy pair_policy = PairPolicy::Range;  // a benchmark choice (perf/bench_drum --pair-policy)
+  int team_size = 0;                // Team: rows per team; 0 = the backend's default (CUDA 32, host 1)
+  int vector_length = 0;            // Team: lanes per row, a power of 2 up to 32; 0 = default (CUDA 4, host 1)
   DampingForm damping = DampingForm::Liggghts;
   double newton_tolerance = 1e-8;   // superquadric contact: normal and surface mismatch (relative)
   int newton_max_iterations = 16;

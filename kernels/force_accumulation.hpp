@@ -12,6 +12,10 @@
 //                 contribute passes), through Kokkos::ScatterView elsewhere (atomic on CUDA);
 //   Full        — full list, every row sums its own forces: no atomics, a fixed order
 //                 (bitwise-reproducible OpenMP runs).
+// Policy of the row kernels (PairPolicy in core/scene.hpp): Range, one thread per row; Team, rows
+// of a team (team_size of them) with each row's partners spread over vector lanes and the row's
+// force reduced across them (HalfAtomic and Full; HalfScatter stays on Range). On host backends a
+// team row with one lane adds in the order Range does, so the two give the same bits.
 // Forces are *added* to f and t, which the integrator zeroes when it has used them. Statistics are
 // reduced into a device View (no host synchronisation here).
 #pragma once
@@ -44,6 +48,42 @@ constexpr bool exec_is_openmp() {
 #endif
 }
 
+// One row's force, torque and statistics, reduced across the row's vector lanes (Team policy).
+template <class Real>
+struct RowSum;
+}  // namespace tumbler
+namespace Kokkos {
+template <class Real>
+struct reduction_identity<tumbler::RowSum<Real>> {
+  KOKKOS_FORCEINLINE_FUNCTION static tumbler::RowSum<Real> sum() { return {}; }
+};
+}  // namespace Kokkos
+namespace tumbler {
+template <class Real>
+struct RowSum {
+  Real f[3] = {0, 0, 0};
+  Real t[3] = {0, 0, 0};
+  ContactStats<Real> s;
+  KOKKOS_INLINE_FUNCTION RowSum& operator+=(const RowSum& o) {
+    for (int d = 0; d < 3; ++d) { f[d] += o.f[d]; t[d] += o.t[d]; }
+    s += o.s;
+    return *this;
+  }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile RowSum& o) volatile {
+    for (int d = 0; d < 3; ++d) { f[d] += o.f[d]; t[d] += o.t[d]; }
+    s += o.s;
+  }
+};
+
+template <class Exec>
+constexpr bool exec_is_device() {
+#ifdef KOKKOS_ENABLE_CUDA
+  return std::is_same<Exec, Kokkos::Cuda>::value;
+#else
+  return false;
+#endif
+}
+
 template <class Real, class Exec>
 struct ForceAccumulator {
   using mem = typename Exec::memory_space;
@@ -60,7 +100,69 @@ struct ForceAccumulator {
   Copies copies;
   int ncopies = 0;  // copies the closing pass must add in (and clear) this step
 
+  PairPolicy policy = PairPolicy::Range;
+  int team_size = 0, vector_length = 0;  // Team: 0 = the backend's default
+
   bool wants_full_list() const { return mode == Accumulation::Full; }
+  int rows_per_team() const { return team_size > 0 ? team_size : (exec_is_device<Exec>() ? 32 : 1); }
+  // Host backends run one lane per row (their vector loops are the compiler's).
+  int lanes_per_row() const { return !exec_is_device<Exec>() ? 1 : (vector_length > 0 ? vector_length : 4); }
+
+  // Team-policy evaluation of list nl (HalfAtomic and Full): a team takes rows_per_team() rows,
+  // each row's entries go over lanes_per_row() vector lanes, and the row's own share is reduced
+  // across the lanes and added once. Partners' shares (half list) go with atomics, as in rows.
+  template <class Eval>
+  void rows_team(const NeighborList<Exec>& nl, const Eval& eval, const Vec3View& f, const Vec3View& t, const StatsView& out) {
+    using Policy = Kokkos::TeamPolicy<Exec, Kokkos::Schedule<Kokkos::Dynamic>>;
+    using Member = typename Policy::member_type;
+    const int n = nl.n;
+    const int ts = rows_per_team(), vl = lanes_per_row();
+    auto offsets = nl.offsets;
+    auto neighbors = nl.neighbors;
+    const bool full = mode == Accumulation::Full;
+    constexpr bool plain = exec_is_serial<Exec>();
+    Kokkos::parallel_reduce(
+        "tumbler::pairs_rows_team", Policy((n + ts - 1) / ts, ts, vl),
+        KOKKOS_LAMBDA(const Member& m, Stats& s) {
+          Stats team_stats;
+          Kokkos::parallel_reduce(
+              Kokkos::TeamThreadRange(m, ts),
+              [&](int r, Stats& ts_stats) {
+                const int i = m.league_rank() * ts + r;
+                if (i >= n) return;
+                const int b = offsets(i), e = offsets(i + 1);
+                if (b == e) return;
+                const auto ri = eval.row(i);
+                RowSum<Real> row;
+                Kokkos::parallel_reduce(
+                    Kokkos::ThreadVectorRange(m, b, e),
+                    [&](int k, RowSum<Real>& a) {
+                      const int j = neighbors(k);
+                      const PairForce<Real> p = eval(ri, i, j, k, a.s);
+                      if (!p.touching) return;
+                      for (int d = 0; d < 3; ++d) { a.f[d] += p.force_i[d]; a.t[d] += p.torque_i[d]; }
+                      if (!full) {
+                        for (int d = 0; d < 3; ++d) {
+                          if (plain) { f(j, d) -= p.force_i[d]; t(j, d) += p.torque_j[d]; }
+                          else { Kokkos::atomic_add(&f(j, d), -p.force_i[d]); Kokkos::atomic_add(&t(j, d), p.torque_j[d]); }
+                        }
+                      }
+                      a.s.add_contact(p, i);
+                    },
+                    row);
+                Kokkos::single(Kokkos::PerThread(m), [&]() {
+                  for (int d = 0; d < 3; ++d) {
+                    if (full || plain) { f(i, d) += row.f[d]; t(i, d) += row.t[d]; }
+                    else { Kokkos::atomic_add(&f(i, d), row.f[d]); Kokkos::atomic_add(&t(i, d), row.t[d]); }
+                  }
+                });
+                ts_stats += row.s;
+              },
+              team_stats);
+          Kokkos::single(Kokkos::PerTeam(m), [&]() { s += team_stats; });
+        },
+        Kokkos::Sum<Stats, mem>(out));
+  }
 
   // Row-parallel evaluation of list nl. eval.row(i) loads the owner's data; eval(row, i, j, k, s)
   // returns the PairForce of entry k (partner j) and owns the entry's history.
@@ -73,6 +175,7 @@ struct ForceAccumulator {
     // the dense bottom of a drum bed and the other the sparse top.
     using Policy = Kokkos::RangePolicy<Exec, Kokkos::Schedule<Kokkos::Dynamic>>;
     if (nl.pairs == 0) { Kokkos::deep_copy(Exec(), out, Stats{}); return; }
+    if (policy == PairPolicy::Team && mode != Accumulation::HalfScatter) { rows_team(nl, eval, f, t, out); return; }
     if (mode == Accumulation::Full) {
       Kokkos::parallel_reduce(
           "tumbler::pairs_full", Policy(0, n),

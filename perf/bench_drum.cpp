@@ -1,7 +1,10 @@
 // Scene-level throughput: settle a scene (untimed), then time a number of steps and print one
 // JSON object with particle-steps per second, per backend, thread count and precision.
 //   bench_drum SCENE [--settle-steps S] [--steps N] [--backend serial|openmp|cuda] [--float]
-//              [--accumulation A] [--save CKPT | --resume CKPT [--tile K]]
+//              [--accumulation A] [--pair-policy range|team [--team-size T] [--vector-length V]]
+//              [--save CKPT | --resume CKPT [--tile K]]
+// --pair-policy team: the row kernels on a team policy, T rows per team, V vector lanes per row
+// (kernels/force_accumulation.hpp; 0 = the backend's default), for measuring the GPU's choices.
 // --tile K replicates the resumed bed K times along the drum axis in a drum K times as long: a
 // settled bed of any size without settling it (scaling runs; contact springs start at zero).
 // memory_bytes_per_particle: growth of the resident set from before the engine was made to the
@@ -89,14 +92,14 @@ tumbler::RunState tile_state(const tumbler::RunState& s, tumbler::Scene& scene, 
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s SCENE [--settle-steps S] [--steps N] [--backend B] [--float] [--accumulation A]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s SCENE [--settle-steps S] [--steps N] [--backend B] [--float] [--accumulation A] [--pair-policy P] [--team-size T] [--vector-length V]\n", argv[0]);
     return 2;
   }
   std::string scene_path = argv[1], backend;
   long settle = 20000, steps = 2000;
   bool use_float = false;
-  std::string acc, save, resume;
-  int tile = 1;
+  std::string acc, save, resume, policy;
+  int tile = 1, team_size = 0, vector_length = 0;
   for (int k = 2; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&] { return k + 1 < argc ? std::string(argv[++k]) : std::string(); };
@@ -108,6 +111,9 @@ int main(int argc, char** argv) {
     else if (a == "--save") save = next();      // write the settled state here
     else if (a == "--resume") resume = next();  // start from a saved settled state
     else if (a == "--tile") tile = std::atoi(next().c_str());
+    else if (a == "--pair-policy") policy = next();
+    else if (a == "--team-size") team_size = std::atoi(next().c_str());
+    else if (a == "--vector-length") vector_length = std::atoi(next().c_str());
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
   tumbler::initialize_kokkos(-1);
@@ -118,6 +124,11 @@ int main(int argc, char** argv) {
     if (acc == "half_atomic") s.numerics.accumulation = tumbler::Accumulation::HalfAtomic;
     else if (acc == "half_scatter") s.numerics.accumulation = tumbler::Accumulation::HalfScatter;
     else if (acc == "full") s.numerics.accumulation = tumbler::Accumulation::Full;
+    else if (!acc.empty()) throw tumbler::Error("--accumulation", "'" + acc + "' is not an accumulation", "half_atomic, half_scatter or full");
+    if (policy == "team") s.numerics.pair_policy = tumbler::PairPolicy::Team;
+    else if (!policy.empty() && policy != "range") throw tumbler::Error("--pair-policy", "'" + policy + "' is not a policy", "range or team");
+    s.numerics.team_size = team_size;
+    s.numerics.vector_length = vector_length;
     if (tile < 1 || (tile > 1 && resume.empty())) throw tumbler::Error("--tile", "K = " + std::to_string(tile), "K >= 1, with --resume");
     tumbler::RunState start;
     if (!resume.empty()) {
@@ -143,11 +154,11 @@ int main(int argc, char** argv) {
     const double rate = double(steps) * double(e->size()) / wall;
     std::printf(
         "{\"scene\": \"%s\", \"particles\": %zu, \"backend\": \"%s\", \"threads\": %d, \"precision\": \"%s\", "
-        "\"accumulation\": \"%s\", \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"contacts\": %d, "
+        "\"accumulation\": \"%s\", \"pair_policy\": \"%s\", \"team_size\": %d, \"vector_length\": %d, \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"contacts\": %d, "
         "\"wall_contacts\": %d, \"rebuilds\": %lld, \"neighbor_pairs\": %lld, \"newton_solves\": %lld, \"newton_iterations\": %lld, "
         "\"newton_fallbacks\": %lld, \"memory_bytes_per_particle\": %.0f, \"device_memory_bytes_per_particle\": %.0f}\n",
         scene_path.c_str(), e->size(), e->backend().c_str(), Kokkos::DefaultHostExecutionSpace().concurrency(),
-        e->precision().c_str(), e->accumulation().c_str(), steps, wall, rate, r.contacts, r.wall_contacts,
+        e->precision().c_str(), e->accumulation().c_str(), policy == "team" ? "team" : "range", team_size, vector_length, steps, wall, rate, r.contacts, r.wall_contacts,
         (long long)(r.rebuilds - rb), (long long)r.neighbor_pairs, (long long)r.newton_solves, (long long)r.newton_iterations,
         (long long)r.newton_fallbacks, (max_rss_bytes() - rss0) / double(std::max<std::size_t>(e->size(), 1)),
         (device_used_bytes() - dev0) / double(std::max<std::size_t>(e->size(), 1)));

@@ -47,3 +47,10 @@ target_link_libraries(test_mesh_wall PRIVATE tumbler_io)
 # After every discovered test: OpenMP tests take both processors (see processors.cmake.in).
 configure_file(processors.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/processors.cmake @ONLY)
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/processors.cmake)
+
+# The prepared GPU run (perf/gpu/run) lists its steps from a host build: a check that the script
+# parses and names every phase, since CI has no GPU to run it on.
+add_test(NAME GpuRun.ListsEveryPhase
+  COMMAND ${CMAKE_SOURCE_DIR}/perf/gpu/run ${CMAKE_CURRENT_BINARY_DIR}/gpu-run-list --cpu --build ${CMAKE_BINARY_DIR} --list)
+set_tests_properties(GpuRun.ListsEveryPhase PROPERTIES
+  PASS_REGULAR_EXPRESSION "tests \\(--gtest_filter=.*demo: tumbler run.*spheres_4M float.*ellipsoids_200k double --accumulation half_scatter.*--pair-policy team --team-size 8 --vector-length 16.*kernels: bench_kernel_step")

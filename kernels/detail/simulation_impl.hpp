@@ -112,6 +112,27 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   }
   acc_.mode = scene_.numerics.accumulation;
   set_accumulation(acc_.mode);
+  {
+    const auto& nm = scene_.numerics;
+    const int vl = nm.vector_length;
+    if (nm.team_size < 0 || nm.team_size > 1024)
+      throw Error(scene_.source_path + " [numerics].team_size", "team size " + std::to_string(nm.team_size) + " is out of range",
+                  "0 (the backend's default) or 1 to 1024 rows per team");
+    if (vl < 0 || vl > 32 || (vl & (vl - 1)) != 0)
+      throw Error(scene_.source_path + " [numerics].vector_length", "vector length " + std::to_string(vl) + " is not a power of 2 up to 32",
+                  "0 (the backend's default), 1, 2, 4, 8, 16 or 32");
+    // Host backends run a team of one row (their vector loops are the compiler's); a GPU block
+    // holds at most 1024 threads.
+    if (!exec_is_device<Exec>() && nm.team_size > 1)
+      throw Error(scene_.source_path + " [numerics].team_size", "team size " + std::to_string(nm.team_size) + " on a host backend",
+                  "0 or 1: the Serial and OpenMP backends run teams of one row");
+    if (exec_is_device<Exec>() && std::max(nm.team_size, 1) * std::max(vl, 1) > 1024)
+      throw Error(scene_.source_path + " [numerics]", "team size x vector length = " + std::to_string(nm.team_size * vl) + " threads",
+                  "at most 1024 threads a team");
+    acc_.policy = nm.pair_policy;
+    acc_.team_size = nm.team_size;
+    acc_.vector_length = vl;
+  }
   for (int t = 0; t < kTypes; ++t) pair_stats_[t] = Kokkos::View<ContactStats<Real>, mem>("pair_stats");
   kick_stats_ = Kokkos::View<detail::KickStats<Real>, mem>("kick_stats");
 
