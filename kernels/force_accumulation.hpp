@@ -48,6 +48,15 @@ constexpr bool exec_is_openmp() {
 #endif
 }
 
+template <class Exec>
+constexpr bool exec_is_device() {
+#ifdef KOKKOS_ENABLE_CUDA
+  return std::is_same<Exec, Kokkos::Cuda>::value;
+#else
+  return false;
+#endif
+}
+
 // One row's force, torque and statistics, reduced across the row's vector lanes (Team policy).
 template <class Real>
 struct RowSum;
@@ -74,15 +83,6 @@ struct RowSum {
     s += o.s;
   }
 };
-
-template <class Exec>
-constexpr bool exec_is_device() {
-#ifdef KOKKOS_ENABLE_CUDA
-  return std::is_same<Exec, Kokkos::Cuda>::value;
-#else
-  return false;
-#endif
-}
 
 template <class Real, class Exec>
 struct ForceAccumulator {

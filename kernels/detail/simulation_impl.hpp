@@ -115,9 +115,9 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   {
     const auto& nm = scene_.numerics;
     const int vl = nm.vector_length;
-    if (nm.team_size < 0 || nm.team_size > 1024)
-      throw Error(scene_.source_path + " [numerics].team_size", "team size " + std::to_string(nm.team_size) + " is out of range",
-                  "0 (the backend's default) or 1 to 1024 rows per team");
+    if (nm.team_size < 0)
+      throw Error(scene_.source_path + " [numerics].team_size", "team size " + std::to_string(nm.team_size) + " is negative",
+                  "0 (the backend's default) or a number of rows per team");
     if (vl < 0 || vl > 32 || (vl & (vl - 1)) != 0)
       throw Error(scene_.source_path + " [numerics].vector_length", "vector length " + std::to_string(vl) + " is not a power of 2 up to 32",
                   "0 (the backend's default), 1, 2, 4, 8, 16 or 32");
@@ -126,8 +126,9 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
     if (!exec_is_device<Exec>() && nm.team_size > 1)
       throw Error(scene_.source_path + " [numerics].team_size", "team size " + std::to_string(nm.team_size) + " on a host backend",
                   "0 or 1: the Serial and OpenMP backends run teams of one row");
-    if (exec_is_device<Exec>() && std::max(nm.team_size, 1) * std::max(vl, 1) > 1024)
-      throw Error(scene_.source_path + " [numerics]", "team size x vector length = " + std::to_string(nm.team_size * vl) + " threads",
+    const int threads = std::max(nm.team_size, 1) * std::max(vl, 1);
+    if (exec_is_device<Exec>() && threads > 1024)
+      throw Error(scene_.source_path + " [numerics]", "team size x vector length = " + std::to_string(threads) + " threads",
                   "at most 1024 threads a team");
     acc_.policy = nm.pair_policy;
     acc_.team_size = nm.team_size;
@@ -156,11 +157,7 @@ void Simulation<Real, Exec, HasSQ>::set_accumulation(Accumulation a) {
     // against 4.9e6 with atomics and 3.8e6 with the full list, which evaluates every pair twice;
     // "full" remains the choice for bitwise-reproducible OpenMP runs), a half list with atomics
     // for superquadrics; atomics on GPUs.
-#ifdef KOKKOS_ENABLE_CUDA
-    if (std::is_same<Exec, Kokkos::Cuda>::value) a = Accumulation::HalfAtomic;
-    else
-#endif
-    a = exec_is_serial<Exec>() || HasSQ ? Accumulation::HalfAtomic : Accumulation::HalfScatter;
+    a = exec_is_device<Exec>() || exec_is_serial<Exec>() || HasSQ ? Accumulation::HalfAtomic : Accumulation::HalfScatter;
   }
   if (a != acc_.mode) force_rebuild_ = true;
   acc_.mode = a;
