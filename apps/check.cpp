@@ -7,8 +7,8 @@
 #include "apps/scene_summary.hpp"
 #include "io/initial_state.hpp"
 #include "io/scene_reader.hpp"
-#include "kernels/engine.hpp"
-#include "kernels/insertion.hpp"
+#include "kernels/engine/engine.hpp"
+#include "kernels/engine/insertion.hpp"
 
 namespace tumbler::app {
 

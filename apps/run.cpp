@@ -20,8 +20,8 @@
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
 #include "io/trajectory_writer.hpp"
-#include "kernels/engine.hpp"
-#include "kernels/insertion.hpp"
+#include "kernels/engine/engine.hpp"
+#include "kernels/engine/insertion.hpp"
 
 namespace fs = std::filesystem;
 
@@ -274,7 +274,7 @@ int cmd_run(const RunOptions& o) {
     st.next_checkpoint_time = next_ckpt;
     return st;
   };
-  // The stability guard checks every step (kernels/simulation.hpp, GuardReport); every
+  // The stability guard checks every step (kernels/engine/stepper.hpp, GuardReport); every
   // guard_every steps the run keeps the state on the host, so that a tripped guard can write
   // the last good state to last_good.h5 and leave checkpoint.h5 as it was.
   const bool guard_on = scene.numerics.guard;

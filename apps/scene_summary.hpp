@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "core/scene.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 
 namespace tumbler::app {
 

@@ -16,7 +16,7 @@
 
 #include "core/error.hpp"
 #include "io/trajectory_reader.hpp"
-#include "kernels/superquadric_contact.hpp"
+#include "kernels/geometry/superquadric_contact.hpp"
 
 namespace tumbler::io {
 namespace {

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/vec3.hpp"
-#include "kernels/mesh_topology.hpp"
+#include "kernels/geometry/mesh_topology.hpp"
 
 namespace tumbler::io {
 

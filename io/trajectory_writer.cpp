@@ -18,7 +18,7 @@
 #include "core/kokkos_compat.hpp"
 #include "core/version.hpp"
 #include "io/detail/hdf5.hpp"
-#include "kernels/mesh_wall.hpp"
+#include "kernels/geometry/mesh_wall.hpp"
 
 namespace tumbler::io {
 namespace {

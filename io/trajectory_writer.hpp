@@ -7,7 +7,7 @@
 //
 // Mesh walls: each mesh's triangles and load-time vertices are stored once (/walls/<name>); a
 // moving mesh also gets its vertices at every frame's time (/frames/<k>/walls/<name>), placed by
-// the engine's own pose function (kernels/mesh_wall.hpp), so the picture cannot disagree with
+// the engine's own pose function (kernels/geometry/mesh_wall.hpp), so the picture cannot disagree with
 // the contacts. With meshes, each XDMF time step is a spatial collection: the particle grid and
 // one Triangle grid per mesh.
 #pragma once

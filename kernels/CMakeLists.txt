@@ -1,6 +1,7 @@
-# Data-parallel steps; .cpp files hold the explicit instantiations (one per backend/precision,
-# so they compile in parallel).
-file(GLOB TUMBLER_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/detail/*.cpp)
+# Data-parallel steps, a folder per concept (docs/architecture.md): physics, geometry, search,
+# forces, engine. engine/backends/*.cpp hold the explicit instantiations (one per backend and
+# precision, so they compile in parallel).
+file(GLOB_RECURSE TUMBLER_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(TUMBLER_KERNEL_SOURCES)
   add_library(tumbler_kernels STATIC ${TUMBLER_KERNEL_SOURCES})
   target_link_libraries(tumbler_kernels PUBLIC tumbler_shapes PRIVATE tumbler_warnings)

@@ -5,9 +5,9 @@
 #include <random>
 
 #include "core/kokkos_compat.hpp"
-#include "kernels/hertz_mindlin.hpp"
-#include "kernels/neighbor_list.hpp"
-#include "kernels/superquadric_contact.hpp"
+#include "kernels/physics/hertz_mindlin.hpp"
+#include "kernels/search/neighbor_list.hpp"
+#include "kernels/geometry/superquadric_contact.hpp"
 
 namespace {
 using namespace tumbler;

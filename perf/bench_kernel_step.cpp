@@ -17,12 +17,12 @@
 #include "core/kokkos_compat.hpp"
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
-#include "kernels/contact_history.hpp"
-#include "kernels/contact_kernel.hpp"
-#include "kernels/neighbor_list.hpp"
-#include "kernels/rigid_rotation.hpp"
-#include "kernels/simulation.hpp"
-#include "kernels/walls.hpp"
+#include "kernels/search/contact_history.hpp"
+#include "kernels/forces/contact_kernel.hpp"
+#include "kernels/search/neighbor_list.hpp"
+#include "kernels/physics/rigid_rotation.hpp"
+#include "kernels/engine/stepper.hpp"
+#include "kernels/geometry/walls.hpp"
 
 namespace {
 using namespace tumbler;

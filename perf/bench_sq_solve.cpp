@@ -1,7 +1,7 @@
 // One superquadric-superquadric solve, measured alone (docs/performance.md, "The warm solve"): the
 // pairs of bench_tradeoff (the thesis's prolate 2:1 and oblate 6:1.5:6 shapes at 0.1-3% overlap,
 // warm-started from one step earlier) at blockiness n, solved warm and cold with a chosen set of
-// the solver's shortcuts (kernels/superquadric_contact.hpp, detail::SqShortcuts).
+// the solver's shortcuts (kernels/geometry/superquadric_contact.hpp, detail::SqShortcuts).
 //
 //   bench_sq_solve [--n N] [--float] [--pairs P] [--shortcuts LEPR] [--passes K]
 //     --shortcuts: four 0/1 flags, lazy_hessian, ellipsoid_closed_form, predicted_surface_stop,
@@ -31,7 +31,7 @@
 #define CALLGRIND_DUMP_STATS_AT(x)
 #endif
 
-#include "kernels/superquadric_contact.hpp"
+#include "kernels/geometry/superquadric_contact.hpp"
 
 namespace {
 using namespace tumbler;

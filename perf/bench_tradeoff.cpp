@@ -33,10 +33,10 @@
 #include "core/kokkos_compat.hpp"
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
-#include "kernels/engine.hpp"
-#include "kernels/simulation.hpp"
-#include "kernels/superquadric_contact.hpp"
-#include "kernels/superquadric_pair.hpp"
+#include "kernels/engine/engine.hpp"
+#include "kernels/engine/stepper.hpp"
+#include "kernels/geometry/superquadric_contact.hpp"
+#include "kernels/forces/superquadric_pair.hpp"
 #include "tests/scene_builder.hpp"
 
 namespace {
@@ -148,7 +148,7 @@ struct ForceErrors {
   int fallbacks = 0;
 };
 
-// shortcuts: which shortcuts of the solve are taken (kernels/superquadric_contact.hpp); the
+// shortcuts: which shortcuts of the solve are taken (kernels/geometry/superquadric_contact.hpp); the
 // reference is a cold solve at tolerance 1e-12 without any.
 ForceErrors ellipsoid_force_errors(const std::vector<PairCase>& pairs, const SqContactOptions<double>& opt, bool bounding,
                                    const detail::SqShortcuts& shortcuts = {}) {

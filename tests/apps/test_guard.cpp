@@ -18,7 +18,7 @@
 
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 
 namespace fs = std::filesystem;
 

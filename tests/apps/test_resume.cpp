@@ -18,7 +18,7 @@
 
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
-#include "kernels/engine.hpp"
+#include "kernels/engine/engine.hpp"
 
 namespace fs = std::filesystem;
 

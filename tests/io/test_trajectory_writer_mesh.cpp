@@ -5,7 +5,7 @@
 //
 // The vertices of a frame are checked against the rigid motion written out by hand here
 // (Rodrigues about the scene's axis and point, from start_time; v t for a translation), not
-// against kernels/mesh_wall.hpp, to 1e-12 m: the coordinates are O(0.1 m), so this allows a few
+// against kernels/geometry/mesh_wall.hpp, to 1e-12 m: the coordinates are O(0.1 m), so this allows a few
 // ulps of rounding in the rotation and nothing more.
 #include <gtest/gtest.h>
 #include <hdf5.h>

@@ -12,7 +12,7 @@
 #include <cstdlib>
 
 #include "backends.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

@@ -1,4 +1,4 @@
-// The stateless Hertz–Mindlin force (kernels/hertz_mindlin.hpp), rolling_torque() and the
+// The stateless Hertz–Mindlin force (kernels/physics/hertz_mindlin.hpp), rolling_torque() and the
 // effective moduli, against numbers worked out by hand from the DESIGN.md formulas:
 //   k_n = 4/3 Y* sqrt(R* δ),  S_n = 2 Y* sqrt(R* δ),  γ_n = −2 sqrt(5/6) β sqrt(S_n m*)
 //   k_t = 8 G* sqrt(R* δ),    γ_t = −2 sqrt(5/6) β sqrt(k_t m*)
@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "backends.hpp"
-#include "kernels/contact_params.hpp"
-#include "kernels/hertz_mindlin.hpp"
+#include "kernels/physics/contact_params.hpp"
+#include "kernels/physics/hertz_mindlin.hpp"
 
 namespace tumbler {
 namespace {

@@ -1,4 +1,4 @@
-// Insertion (kernels/insertion.cpp and the engine's batches): particles are placed without
+// Insertion (kernels/engine/insertion.cpp and the engine's batches): particles are placed without
 // overlapping anything, inside the region; a single batch that cannot fit is an error with the
 // numbers; a batch that fits only in part places that part and the rest comes with later
 // batches, until every particle of the scene is in; a region with no room at all is an error.
@@ -10,8 +10,8 @@
 
 #include "backends.hpp"
 #include "core/error.hpp"
-#include "kernels/insertion.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/insertion.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

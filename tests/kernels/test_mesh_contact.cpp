@@ -1,4 +1,4 @@
-// Sphere–triangle-mesh contact (kernels/mesh_contact.hpp, packed by kernels/mesh_topology.hpp),
+// Sphere–triangle-mesh contact (kernels/geometry/mesh_contact.hpp, packed by kernels/geometry/mesh_topology.hpp),
 // run inside parallel_for on every backend and precision, against analytic geometry:
 //  * an open floor of many triangles: the nearest point of a rectangle is the clamped centre, so
 //    the overlap is r − |c − clamp(c)| and the normal (c − clamp(c)) / |…|; above the floor that is
@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "backends.hpp"
-#include "kernels/mesh_contact.hpp"
-#include "kernels/mesh_topology.hpp"
+#include "kernels/geometry/mesh_contact.hpp"
+#include "kernels/geometry/mesh_topology.hpp"
 
 namespace tumbler {
 namespace {

@@ -1,4 +1,4 @@
-// Depth of a point or a line inside a superquadric (kernels/mesh_superquadric.hpp), the contact of
+// Depth of a point or a line inside a superquadric (kernels/geometry/mesh_superquadric.hpp), the contact of
 // a mesh's convex edge or vertex with a superquadric, run inside parallel_for on every backend and
 // precision, against geometry whose answer is known in closed form:
 //  * a sphere-shaped superquadric (a = b = c = 1, n = 2): a point or a line at distance D from the
@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "backends.hpp"
-#include "kernels/mesh_superquadric.hpp"
+#include "kernels/geometry/mesh_superquadric.hpp"
 
 namespace tumbler {
 namespace {

@@ -15,8 +15,8 @@
 #include <utility>
 
 #include "backends.hpp"
-#include "kernels/contact_history.hpp"
-#include "kernels/neighbor_list.hpp"
+#include "kernels/search/contact_history.hpp"
+#include "kernels/search/neighbor_list.hpp"
 
 namespace tumbler {
 namespace {

@@ -1,4 +1,4 @@
-// Restitution of the damped Hertz contact (kernels/restitution.hpp).
+// Restitution of the damped Hertz contact (kernels/physics/restitution.hpp).
 //
 // With γ_n = −2 sqrt(5/6) β sqrt(S_n m*) ∝ δ^{1/4}, the impact m* δ'' = −4/3 Y* sqrt(R*) δ^{3/2}
 // − γ_n δ' scales (δ = L u, t = T s, K = 4/3 Y* sqrt(R*)/m*, T = K^{-2/5} v^{-1/5}, L = v T) to
@@ -15,7 +15,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "kernels/restitution.hpp"
+#include "kernels/physics/restitution.hpp"
 
 namespace tumbler {
 namespace {

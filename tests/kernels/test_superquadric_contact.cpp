@@ -1,4 +1,4 @@
-// Superquadric narrow phase (kernels/superquadric_contact.hpp), run inside parallel_for on every
+// Superquadric narrow phase (kernels/geometry/superquadric_contact.hpp), run inside parallel_for on every
 // backend, against references computed on the host in long double by different methods:
 //  * the midway point through support functions: the two bodies scaled by t touch when
 //    t (h_A(n) + h_B(-n)) = d.n for the best separating direction n, so
@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "backends.hpp"
-#include "kernels/superquadric_contact.hpp"
+#include "kernels/geometry/superquadric_contact.hpp"
 
 namespace tumbler {
 namespace {

@@ -1,4 +1,4 @@
-// The superquadric pair evaluator's separation cache (kernels/superquadric_pair.hpp): a pair
+// The superquadric pair evaluator's separation cache (kernels/forces/superquadric_pair.hpp): a pair
 // found apart skips the narrow phase while a conservative bound says its gap cannot have
 // closed. The check is against brute force: at every step, every pair of a cloud of spinning,
 // tumbling ellipsoids and blocky superquadrics in a periodic box is evaluated directly with
@@ -11,8 +11,8 @@
 #include <random>
 
 #include "backends.hpp"
-#include "kernels/simulation.hpp"
-#include "kernels/superquadric_contact.hpp"
+#include "kernels/engine/stepper.hpp"
+#include "kernels/geometry/superquadric_contact.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

@@ -8,7 +8,7 @@
 
 #include "analysis/angle_of_repose.hpp"
 #include "backends.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

@@ -1,5 +1,5 @@
 // Scenes that set their own initial state ([[particle]]), run through the engine the command line
-// uses (kernels/engine.hpp) on every backend: a torque-free asymmetric top keeps its energy and
+// uses (kernels/engine/engine.hpp) on every backend: a torque-free asymmetric top keeps its energy and
 // |L| (as the direct rigid-body test in test_rigid_body.cpp does), two spheres given head-on
 // rebound with the analytic velocities of restitution e, and insertion adds its particles beside
 // the given ones without touching them.
@@ -13,7 +13,7 @@
 
 #include "backends.hpp"
 #include "io/scene_reader.hpp"
-#include "kernels/engine.hpp"
+#include "kernels/engine/engine.hpp"
 
 namespace tumbler {
 namespace {

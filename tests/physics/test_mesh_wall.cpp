@@ -1,4 +1,4 @@
-// Triangle-mesh walls in the engine (kernels/mesh_wall.hpp, the mesh loop of compute_forces):
+// Triangle-mesh walls in the engine (kernels/geometry/mesh_wall.hpp, the mesh loop of compute_forces):
 // a triangulated floor must act exactly as the analytic plane it tessellates, wherever the sphere
 // touches it (face, edge, vertex) and while it rolls across triangles (the tangential spring is
 // one per mesh and follows the contact), and a rotating triangulated cylinder must drive a
@@ -18,7 +18,7 @@
 #include "backends.hpp"
 #include "io/checkpoint.hpp"
 #include "io/stl_mesh.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {
@@ -451,7 +451,7 @@ Scene scene_on(const Surface& surface, const std::string& name, const SpeciesSpe
   return s;
 }
 
-// (g) A superquadric meets a convex edge and a convex vertex (kernels/mesh_superquadric.hpp). A
+// (g) A superquadric meets a convex edge and a convex vertex (kernels/geometry/mesh_superquadric.hpp). A
 // sphere-shaped superquadric (a = b = c = r, n = 2) must move exactly as a sphere of radius r:
 // set on the ridge or the apex with a sideways push (1e-7 m overlap, its normal inside the
 // feature's normal cone), it bounces on the edge or vertex, rolls off onto a face and slides down,

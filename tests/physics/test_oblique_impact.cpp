@@ -25,7 +25,7 @@
 //    e = 0.5 (6.7% above 1 + e), 1.9041 for e = 0.9 (0.2% above). The rigid-body formula with
 //    (1 + e) is therefore checked at e = 0.9, the J form at both.
 //  * No-slip limit (μ → ∞), the Mindlin regime proper: the tangential spring obeys, in the
-//    scaled variables of kernels/restitution.hpp (ξ = L χ, χ'(0) = tan θ),
+//    scaled variables of kernels/physics/restitution.hpp (ξ = L χ, χ'(0) = tan θ),
 //      χ'' = −(21/4) κ sqrt(u) χ − 7 sqrt(5κ/4) |β| u^{1/4} χ',  κ = 4 G*/Y* (6/7 for ν = 0.25),
 //    (k_t/m_t = (7/2)·8G* sqrt(R δ)/m, γ_t/m_t likewise), linear in χ, so
 //    β_t = −χ'(end)/χ'(0) is a number for given ν and e: −1.0000 (e = 1: zero net tangential
@@ -38,7 +38,7 @@
 #include <string>
 
 #include "backends.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

@@ -34,8 +34,8 @@
 
 #include "analysis/angle_of_repose.hpp"
 #include "backends.hpp"
-#include "kernels/contact_radius.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/physics/contact_radius.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

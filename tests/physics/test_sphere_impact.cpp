@@ -4,7 +4,7 @@
 // Theory (m* = m1 m2/(m1 + m2), R* = R1 R2/(R1 + R2), a wall has R, m → ∞; v the relative
 // approach speed): energy balance ½ m* v² = 8/15 Y* sqrt(R*) δ^{5/2} gives
 //   δ_max = (15 m* v² / (16 Y* sqrt(R*)))^{2/5},
-// and the scaled impact (kernels/restitution.hpp) gives
+// and the scaled impact (kernels/physics/restitution.hpp) gives
 //   t_c = 3.2181 (m* / (4/3 Y* sqrt(R*)))^{2/5} v^{-1/5}  (undamped).
 // With damping the rebound ratio is the input e (the LIGGGHTS β form is exact for Hertz, see
 // tests/kernels/test_restitution.cpp).
@@ -20,7 +20,7 @@
 #include <cstdio>
 
 #include "backends.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

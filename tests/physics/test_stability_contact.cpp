@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "backends.hpp"
-#include "kernels/simulation.hpp"
-#include "kernels/superquadric_contact.hpp"
+#include "kernels/engine/stepper.hpp"
+#include "kernels/geometry/superquadric_contact.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

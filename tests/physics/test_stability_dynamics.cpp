@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "backends.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "scene_builder.hpp"
 
 namespace tumbler {

@@ -18,7 +18,7 @@
 
 #include <cstdint>
 
-#include "kernels/neighbor_list.hpp"
+#include "kernels/search/neighbor_list.hpp"
 
 namespace tumbler {
 

@@ -26,8 +26,8 @@
 #include <type_traits>
 
 #include "core/scene.hpp"
-#include "kernels/contact_kernel.hpp"
-#include "kernels/neighbor_list.hpp"
+#include "kernels/forces/contact_kernel.hpp"
+#include "kernels/search/neighbor_list.hpp"
 
 namespace tumbler {
 

@@ -1,14 +1,14 @@
 // The pair and wall contact evaluators: load a pair's data from Views, call the shape's contact
 // geometry and the Hertz–Mindlin model, return forces. Accumulation strategies live in
-// kernels/force_accumulation.hpp; these functors know nothing of how sums are formed.
+// kernels/forces/force_accumulation.hpp; these functors know nothing of how sums are formed.
 #pragma once
 
 #include "core/particles.hpp"
 #include "core/quat.hpp"
-#include "kernels/contact_params.hpp"
-#include "kernels/domain.hpp"
-#include "kernels/hertz_mindlin.hpp"
-#include "kernels/walls.hpp"
+#include "kernels/physics/contact_params.hpp"
+#include "kernels/search/domain.hpp"
+#include "kernels/physics/hertz_mindlin.hpp"
+#include "kernels/geometry/walls.hpp"
 
 namespace tumbler {
 

@@ -78,7 +78,7 @@ KOKKOS_INLINE_FUNCTION ClosestOnTriangle<Real> closest_point_on_triangle(const V
   return {a + (vb * inv) * ab + (vc * inv) * ac, TriangleFeature::face};
 }
 
-// Per-triangle record, built on the host (kernels/mesh_topology.hpp: pack_mesh_triangles).
+// Per-triangle record, built on the host (kernels/geometry/mesh_topology.hpp: pack_mesh_triangles).
 template <class Real>
 struct MeshTriangle {
   Vec3<Real> v[3];

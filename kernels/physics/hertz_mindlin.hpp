@@ -8,7 +8,7 @@
 #pragma once
 
 #include "core/vec3.hpp"
-#include "kernels/contact_params.hpp"
+#include "kernels/physics/contact_params.hpp"
 
 namespace tumbler {
 

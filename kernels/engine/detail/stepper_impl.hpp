@@ -1,4 +1,4 @@
-// Implementation of kernels/simulation.hpp (included from it).
+// Implementation of kernels/engine/stepper.hpp (included from it).
 #pragma once
 
 #include <algorithm>
@@ -573,12 +573,12 @@ void Simulation<Real, Exec, HasSQ>::compute_forces(bool kick) {
           const WallTouch<Real> pt = plane_touch(plane_seen_from<Real>(planes(k), xp));
           apply(pt, (has_drum ? 3 : 0) + k, planes(k).material, Vec3<Real>{}, Vec3<Real>{});
         }
-        // Mesh walls (kernels/mesh_wall.hpp): the particle in the mesh's body frame, the triangles
+        // Mesh walls (kernels/geometry/mesh_wall.hpp): the particle in the mesh's body frame, the triangles
         // of its cell, each contact turned back to the world frame relative to the particle. One
         // spring per mesh: the deepest contact carries it (so it follows the particle from
         // triangle to triangle); a second contact with the same mesh (a concave corner) is
         // evaluated without history. Superquadrics: faces as planes (mesh_face_holds), convex
-        // edges and vertices by the support function (kernels/mesh_superquadric.hpp).
+        // edges and vertices by the support function (kernels/geometry/mesh_superquadric.hpp).
         for (int m = 0; m < nmeshes; ++m) {
           const MeshWall mw = mwalls(m);
           const MeshPose pose = mposes(m);
@@ -793,7 +793,7 @@ void Simulation<Real, Exec, HasSQ>::initial_integrate() {
         store3(x, i, load3<Position>(x, i) + Vec3<Position>(dt * vn));
         const Vec3<Real> ti = load3<Real>(t, i);
         if (HasSQ && s.shape == kSuperquadric) {
-          // Half-kick of L, then the NO_SQUISH free-rotor step over dt (kernels/rigid_rotation.hpp).
+          // Half-kick of L, then the NO_SQUISH free-rotor step over dt (kernels/physics/rigid_rotation.hpp).
           Quat<Real> qi = load4<Real>(q, i);
           const Vec3<Real> wb = rotate_inv(qi, load3<Real>(w, i));
           const Vec3<Real> L = rotate(qi, Vec3<Real>{s.inertia[0] * wb.x, s.inertia[1] * wb.y, s.inertia[2] * wb.z}) + half * ti;

@@ -1,5 +1,5 @@
 // Host side of triangle-mesh walls: edge adjacency with the bend at each edge, and the packed
-// per-triangle records that let kernels/mesh_contact.hpp decide each contact locally.
+// per-triangle records that let kernels/geometry/mesh_contact.hpp decide each contact locally.
 // Edge k of triangle t runs v_k → v_{k+1 mod 3}; normals follow the right-hand rule.
 #pragma once
 
@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "kernels/mesh_contact.hpp"
+#include "kernels/geometry/mesh_contact.hpp"
 
 namespace tumbler {
 
@@ -80,7 +80,7 @@ inline MeshEdges mesh_edges(const std::vector<Vec3<double>>& vertices, const std
   return e;
 }
 
-// The records kernels/mesh_contact.hpp reads, and each vertex's incident edges.
+// The records kernels/geometry/mesh_contact.hpp reads, and each vertex's incident edges.
 template <class Real>
 struct PackedMesh {
   std::vector<MeshTriangle<Real>> triangles;

@@ -1,5 +1,5 @@
 // Pair evaluators of mixed scenes: sphere–sphere keeps its analytic fast path; any pair with a
-// superquadric goes through the Newton–Raphson narrow phase (kernels/superquadric_contact.hpp),
+// superquadric goes through the Newton–Raphson narrow phase (kernels/geometry/superquadric_contact.hpp),
 // warm-started from the history, then the same Hertz–Mindlin model with R* from the curvature
 // radii at the contact point. State: a spring per entry for pairs with a sphere; for two
 // superquadrics a gap bound per entry and the spring and warm start in a compact pool.
@@ -14,9 +14,9 @@
 // dt |omega| I_max / I_min (|L| is conserved in the free-rotor step) times the bounding radius.
 #pragma once
 
-#include "kernels/contact_history.hpp"
-#include "kernels/contact_kernel.hpp"
-#include "kernels/superquadric_contact.hpp"
+#include "kernels/search/contact_history.hpp"
+#include "kernels/forces/contact_kernel.hpp"
+#include "kernels/geometry/superquadric_contact.hpp"
 
 namespace tumbler {
 

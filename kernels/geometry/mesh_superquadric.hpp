@@ -28,8 +28,8 @@
 // decided symbolically here (a measure-zero set for a body that is not a sphere).
 #pragma once
 
-#include "kernels/mesh_wall.hpp"
-#include "kernels/superquadric_pair.hpp"
+#include "kernels/geometry/mesh_wall.hpp"
+#include "kernels/forces/superquadric_pair.hpp"
 #include "shapes/superquadric.hpp"
 
 namespace tumbler {

@@ -1,4 +1,4 @@
-#include "kernels/restitution.hpp"
+#include "kernels/physics/restitution.hpp"
 
 #include <cmath>
 

@@ -1,7 +1,7 @@
 // Instantiation of the engine for the Cuda backend in float precision (spheres only, and with
 // superquadrics): the only place these Simulation types are compiled.
 #define TUMBLER_INSTANTIATE_SIMULATION
-#include "kernels/detail/engine_impl.hpp"
+#include "kernels/engine/detail/engine_impl.hpp"
 
 #ifdef KOKKOS_ENABLE_CUDA
 template class tumbler::Simulation<float, Kokkos::Cuda, false>;

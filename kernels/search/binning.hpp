@@ -6,7 +6,7 @@
 #include <Kokkos_Core.hpp>
 
 #include "core/vec3.hpp"
-#include "kernels/domain.hpp"
+#include "kernels/search/domain.hpp"
 
 namespace tumbler {
 

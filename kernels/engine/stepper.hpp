@@ -14,18 +14,18 @@
 #include "core/particles.hpp"
 #include "core/scene.hpp"
 #include "core/state.hpp"
-#include "kernels/binning.hpp"
-#include "kernels/contact_history.hpp"
-#include "kernels/contact_kernel.hpp"
-#include "kernels/force_accumulation.hpp"
-#include "kernels/insertion.hpp"
-#include "kernels/mesh_wall.hpp"
-#include "kernels/mesh_superquadric.hpp"
-#include "kernels/neighbor_list.hpp"
-#include "kernels/rigid_rotation.hpp"
-#include "kernels/step_stats.hpp"
-#include "kernels/superquadric_pair.hpp"
-#include "kernels/walls.hpp"
+#include "kernels/search/binning.hpp"
+#include "kernels/search/contact_history.hpp"
+#include "kernels/forces/contact_kernel.hpp"
+#include "kernels/forces/force_accumulation.hpp"
+#include "kernels/engine/insertion.hpp"
+#include "kernels/geometry/mesh_wall.hpp"
+#include "kernels/geometry/mesh_superquadric.hpp"
+#include "kernels/search/neighbor_list.hpp"
+#include "kernels/physics/rigid_rotation.hpp"
+#include "kernels/forces/particle_stats.hpp"
+#include "kernels/forces/superquadric_pair.hpp"
+#include "kernels/geometry/walls.hpp"
 
 namespace tumbler {
 
@@ -223,9 +223,9 @@ class Simulation {
 
 }  // namespace tumbler
 
-#include "kernels/detail/simulation_impl.hpp"
+#include "kernels/engine/detail/stepper_impl.hpp"
 
-// Every backend/precision/shape combination is compiled once, in kernels/engine_<backend>_<real>.cpp;
+// Every backend/precision/shape combination is compiled once, in kernels/engine/backends/<backend>_<real>.cpp;
 // other translation units (tests, benchmarks) link to it instead of instantiating it again.
 #ifndef TUMBLER_INSTANTIATE_SIMULATION
 #define TUMBLER_EXTERN_SIMULATION(Exec)                       \

@@ -1,6 +1,6 @@
 // A type-erased handle on a Simulation, so the command line chooses backend, precision and
 // shape support at run time while every kernel stays a template (one instantiation per choice,
-// compiled in kernels/engine_<backend>_<precision>.cpp).
+// compiled in kernels/engine/backends/<backend>_<precision>.cpp).
 #pragma once
 
 #include <cstdint>
@@ -10,7 +10,7 @@
 
 #include "core/scene.hpp"
 #include "core/state.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/engine/stepper.hpp"
 
 namespace tumbler {
 

@@ -15,10 +15,10 @@
 //
 // Conventions: normal points from B to A (the force on A is along +normal); point is the midpoint of
 // the two surface points, world frame; radius_a/b are mean curvature radii (1/H) at the surface points,
-// capped at kernels/contact_radius.hpp's curvature_radius_cap (flat faces; exact for ellipsoids).
+// capped at kernels/physics/contact_radius.hpp's curvature_radius_cap (flat faces; exact for ellipsoids).
 #pragma once
 
-#include "kernels/contact_radius.hpp"
+#include "kernels/physics/contact_radius.hpp"
 #include "shapes/superquadric.hpp"
 
 namespace tumbler {

@@ -1,7 +1,7 @@
 #include <cmath>
 
-#include "kernels/restitution.hpp"
-#include "kernels/simulation.hpp"
+#include "kernels/physics/restitution.hpp"
+#include "kernels/engine/stepper.hpp"
 #include "shapes/mass_properties.hpp"
 
 namespace tumbler {

@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <type_traits>
 
-#include "kernels/binning.hpp"
+#include "kernels/search/binning.hpp"
 
 namespace tumbler {
 

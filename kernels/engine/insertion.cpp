@@ -1,4 +1,4 @@
-#include "kernels/insertion.hpp"
+#include "kernels/engine/insertion.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -27,8 +27,8 @@
 #include "core/error.hpp"
 #include "core/kokkos_compat.hpp"
 #include "core/scene.hpp"
-#include "kernels/mesh_contact.hpp"
-#include "kernels/mesh_topology.hpp"
+#include "kernels/geometry/mesh_contact.hpp"
+#include "kernels/geometry/mesh_topology.hpp"
 
 namespace tumbler {
 
@@ -135,7 +135,7 @@ inline MeshWall mesh_wall_motion(const MeshSpec& ms) {
 // Whether point p (body frame) lies in triangle t's face region: inside its three edge planes,
 // with mesh_triangle_contact's tie rule, so across a flat edge exactly one of the two triangles
 // holds a point. Superquadric contacts use it on the contact point (a point beyond a convex edge
-// belongs to no face: kernels/mesh_superquadric.hpp gives the edge's or vertex's contact).
+// belongs to no face: kernels/geometry/mesh_superquadric.hpp gives the edge's or vertex's contact).
 KOKKOS_INLINE_FUNCTION bool mesh_face_holds(const MeshTriangle<double>& t, const Vec3<double>& p) {
   for (int k = 0; k < 3; ++k) {
     const bool own = (t.flags & (MeshFlag::edge_owner << k)) != 0;

@@ -1,7 +1,7 @@
 // Instantiation of the engine for the Serial backend in double precision (spheres only, and with
 // superquadrics): the only place these Simulation types are compiled.
 #define TUMBLER_INSTANTIATE_SIMULATION
-#include "kernels/detail/engine_impl.hpp"
+#include "kernels/engine/detail/engine_impl.hpp"
 
 #ifdef KOKKOS_ENABLE_SERIAL
 template class tumbler::Simulation<double, Kokkos::Serial, false>;

@@ -1,8 +1,8 @@
-// Engine adapter over one Simulation instantiation (included by kernels/engine_*.cpp only).
+// Engine adapter over one Simulation instantiation (included by kernels/engine/backends/*.cpp only).
 #pragma once
 
 #include "core/error.hpp"
-#include "kernels/engine.hpp"
+#include "kernels/engine/engine.hpp"
 
 namespace tumbler::detail {
 
