@@ -7,8 +7,8 @@ else()
   target_link_libraries(tumbler_io INTERFACE tumbler_kernels HDF5::HDF5 PkgConfig::TOMLPP fmt::fmt)
 endif()
 
-# toml++ does not compile through nvcc (cudafe++ breaks its generic lambdas). scene_reader.cpp uses no Kokkos,
-# so with a CUDA Kokkos, nvcc_wrapper hands it to the host compiler alone.
+# toml++ does not compile through nvcc (cudafe++ breaks its generic lambdas). scene_reader.cpp and
+# toml_section.cpp use no Kokkos, so with a CUDA Kokkos, nvcc_wrapper hands them to the host compiler alone.
 if(Kokkos_CXX_COMPILER_ID STREQUAL "NVIDIA")
-  set_source_files_properties(scene_reader.cpp PROPERTIES COMPILE_OPTIONS --host-only)
+  set_source_files_properties(scene_reader.cpp toml_section.cpp PROPERTIES COMPILE_OPTIONS --host-only)
 endif()
