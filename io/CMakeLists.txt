@@ -7,8 +7,10 @@ else()
   target_link_libraries(tumbler_io INTERFACE tumbler_kernels HDF5::HDF5 PkgConfig::TOMLPP fmt::fmt)
 endif()
 
-# toml++ does not compile through nvcc (cudafe++ breaks its generic lambdas). scene_reader.cpp and
-# toml_section.cpp use no Kokkos, so with a CUDA Kokkos, nvcc_wrapper hands them to the host compiler alone.
+# toml++ does not compile through nvcc (cudafe++ breaks its generic lambdas). The scene reader's files (every
+# .cpp that includes toml++, directly or through io/detail/toml_section.hpp) use no Kokkos, so with a CUDA
+# Kokkos, nvcc_wrapper hands them to the host compiler alone.
 if(Kokkos_CXX_COMPILER_ID STREQUAL "NVIDIA")
-  set_source_files_properties(scene_reader.cpp toml_section.cpp PROPERTIES COMPILE_OPTIONS --host-only)
+  set_source_files_properties(scene_reader.cpp toml_section.cpp scene_tables_model.cpp scene_tables_geometry.cpp
+                              PROPERTIES COMPILE_OPTIONS --host-only)
 endif()
