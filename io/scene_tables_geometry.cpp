@@ -21,16 +21,55 @@ namespace {
 
 constexpr double kPi = 3.141592653589793238462643383279502884;
 
+// A rotation rate (rad/s) from exactly one of period, rpm or angular_velocity, of a drum or of a
+// rotating mesh. The messages: `missing_what` when none is given, `what` + " is given twice".
+double rotation_rate(const Section& s, const std::string& missing_what, const std::string& what) {
+  const char* speed_keys[] = {"period", "rpm", "angular_velocity"};
+  std::vector<std::string> given;
+  for (const char* k : speed_keys)
+    if (s.has(k)) given.push_back(k);
+  const std::string valid = "exactly one of period (s, > 0), rpm (turns per minute) or angular_velocity (rad/s)";
+  if (given.empty()) throw Error(s.ctx().where(s.key_path("period"), s.line()), missing_what, valid);
+  if (given.size() > 1) s.fail(given[1], what + " is given twice (" + join(given, " and ") + ")", valid);
+  double omega;
+  if (given[0] == "period")
+    omega = 2 * kPi / s.req_real("period", gt(0), "s");
+  else if (given[0] == "rpm")
+    omega = s.req_real("rpm", any_real(), "turns per minute") * 2 * kPi / 60;
+  else
+    omega = s.req_real("angular_velocity", any_real(), "rad/s");
+  // A finite period or rpm can still give an infinite rate (period = 5e-324, rpm = 1e308).
+  s.require(std::isfinite(omega), given[0], "gives an angular velocity too large to represent", valid);
+  return omega;
+}
+
 // The folder of the scene file ("" for a bare name), so relative paths read from it.
 std::string folder_of(const std::string& file) {
   const auto cut = file.find_last_of('/');
   return cut == std::string::npos ? std::string() : file.substr(0, cut + 1);
 }
 
-std::vector<std::string> species_names(const Scene& sc) {
-  std::vector<std::string> names;
-  for (const auto& sp : sc.species) names.push_back(sp.name);
-  return names;
+// A finite plane's half lengths and in-plane u axis (given, or from x, or y when the normal is
+// along x). p.normal is read already.
+void read_plane_extent(const Section& s, PlaneSpec& p) {
+  p.finite = true;
+  p.half_length_u = s.req_real("half_length_u", gt(0), "m");
+  p.half_length_v = s.req_real("half_length_v", gt(0), "m");
+  const Vec3d n = p.normal;
+  Vec3d u;
+  if (s.has("u_axis")) {
+    u = s.direction("u_axis", {1, 0, 0});
+    const double d = u[0] * n[0] + u[1] * n[1] + u[2] * n[2];
+    s.require(std::abs(d) < 1e-6, "u_axis", fmt::format("is not perpendicular to the normal (cosine {})", num(d)),
+              "a direction in the plane: u_axis . normal = 0");
+  } else {  // an in-plane axis from x (or y when the normal is along x)
+    Vec3d e = std::abs(n[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
+    const double d = e[0] * n[0] + e[1] * n[1] + e[2] * n[2];
+    u = {e[0] - d * n[0], e[1] - d * n[1], e[2] - d * n[2]};
+    const double l = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    u = {u[0] / l, u[1] / l, u[2] / l};
+  }
+  p.u_axis = u;
 }
 
 }  // namespace
@@ -59,26 +98,7 @@ void read_planes(const Section& wall, Scene& sc) {
     if (!hu && s.has("u_axis"))
       s.fail("u_axis", "u_axis is only used by a finite plane",
              "give half_length_u and half_length_v too, or drop u_axis");
-    if (hu) {
-      p.finite = true;
-      p.half_length_u = s.req_real("half_length_u", gt(0), "m");
-      p.half_length_v = s.req_real("half_length_v", gt(0), "m");
-      const Vec3d n = p.normal;
-      Vec3d u;
-      if (s.has("u_axis")) {
-        u = s.direction("u_axis", {1, 0, 0});
-        const double d = u[0] * n[0] + u[1] * n[1] + u[2] * n[2];
-        s.require(std::abs(d) < 1e-6, "u_axis", fmt::format("is not perpendicular to the normal (cosine {})", num(d)),
-                  "a direction in the plane: u_axis . normal = 0");
-      } else {  // an in-plane axis from x (or y when the normal is along x)
-        Vec3d e = std::abs(n[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
-        const double d = e[0] * n[0] + e[1] * n[1] + e[2] * n[2];
-        u = {e[0] - d * n[0], e[1] - d * n[1], e[2] - d * n[2]};
-        const double l = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-        u = {u[0] / l, u[1] / l, u[2] / l};
-      }
-      p.u_axis = u;
-    }
+    if (hu) read_plane_extent(s, p);
     sc.planes.push_back(p);
   }
 }
@@ -98,25 +118,89 @@ void read_drum(const Section& wall, Scene& sc) {
   d.end_plates = s.boolean("end_plates", d.end_plates);
   d.mantle_material = material_ref(s, "mantle_material", sc);
   d.end_material = material_ref(s, "end_material", sc, d.mantle_material);
-  const char* speed_keys[] = {"period", "rpm", "angular_velocity"};
-  std::vector<std::string> given;
-  for (const char* k : speed_keys)
-    if (s.has(k)) given.push_back(k);
-  const std::string valid = "exactly one of period (s, > 0), rpm (turns per minute) or angular_velocity (rad/s)";
-  if (given.empty()) throw Error(s.ctx().where("wall.drum.period", s.line()), "the drum speed is missing", valid);
-  if (given.size() > 1) s.fail(given[1], "the drum speed is given twice (" + join(given, " and ") + ")", valid);
-  if (given[0] == "period")
-    d.angular_velocity = 2 * kPi / s.req_real("period", gt(0), "s");
-  else if (given[0] == "rpm")
-    d.angular_velocity = s.req_real("rpm", any_real(), "turns per minute") * 2 * kPi / 60;
-  else
-    d.angular_velocity = s.req_real("angular_velocity", any_real(), "rad/s");
-  // A finite period or rpm can still give an infinite rate (period = 5e-324, rpm = 1e308).
-  s.require(std::isfinite(d.angular_velocity), given[0], "gives an angular velocity too large to represent", valid);
+  d.angular_velocity = rotation_rate(s, "the drum speed is missing", "the drum speed");
   d.start_time = s.real("start_time", d.start_time, ge(0), "s");
 }
 
 // ---- mesh walls -------------------------------------------------------------------------------
+
+namespace {
+
+// name: unique among meshes and planes, and usable as the mesh's group in trajectory.h5.
+std::string read_mesh_name(const Section& s, std::size_t i, const Scene& sc) {
+  const std::string name = s.has("name") ? s.name("name", "a unique, non-empty wall name") : fmt::format("mesh{}", i);
+  // The name is also the mesh's group in trajectory.h5 (docs/output.md).
+  s.require(name != "." && name != ".." && name.find_first_of("/:") == std::string::npos, "name",
+            "cannot name the mesh's group in the trajectory", "a name without '/' or ':', other than '.' and '..'");
+  for (const auto& o : sc.meshes)
+    s.require(o.name != name, "name", "duplicate mesh name", "a unique name per [[wall.mesh]]");
+  for (const auto& o : sc.planes)
+    s.require(o.name != name, "name", "the name of a [[wall.plane]] too", "a name no other wall uses");
+  return name;
+}
+
+// file, material and the load-time placement: scale, then rotation, then offset.
+void read_mesh_placement(const Section& s, const Scene& sc, MeshSpec& m) {
+  m.file = s.name("file", "the path of an STL file (ASCII or binary), relative to the scene file");
+  m.path = m.file[0] == '/' ? m.file : folder_of(sc.source_path) + m.file;
+  m.material = material_ref(s, "material", sc);
+  m.scale = s.real("scale", m.scale, gt(0), "file units to m");
+  m.offset = s.vec3("offset", m.offset, "m");
+  if (const toml::table* rt = s.table("rotation")) {
+    const Section r(s.ctx(), *rt, s.path() + ".rotation", {"axis", "angle_deg"});
+    if (!r.has("axis")) r.missing("axis", "3 numbers, not all zero: the axis of the load-time rotation");
+    m.rotation_axis = r.direction("axis", m.rotation_axis);
+    m.rotation_angle = r.req_real("angle_deg", any_real(), "degrees") * kPi / 180;
+  }
+}
+
+// motion ("none", "rotation", "translation") and the keys of that motion only, start_time.
+void read_mesh_motion(const Section& s, MeshSpec& m) {
+  const int motion = s.choice("motion", 0, {"none", "rotation", "translation"});
+  m.motion = motion == 1   ? MeshSpec::Motion::Rotation
+             : motion == 2 ? MeshSpec::Motion::Translation
+                           : MeshSpec::Motion::None;
+  const char* rotation_keys[] = {"axis", "point", "period", "rpm", "angular_velocity"};
+  if (motion != 1)
+    for (const char* k : rotation_keys)
+      s.require(!s.has(k), k, std::string(k) + " is only used with motion = \"rotation\"",
+                "motion = \"rotation\" with axis, point and one of period, rpm or angular_velocity");
+  if (motion != 2)
+    s.require(!s.has("velocity"), "velocity", "velocity is only used with motion = \"translation\"",
+              "motion = \"translation\" with velocity");
+  if (motion == 0)
+    s.require(!s.has("start_time"), "start_time", "start_time is only used by a moving mesh",
+              "motion = \"rotation\" or \"translation\", or drop start_time");
+  if (motion == 1) {
+    if (!s.has("axis")) s.missing("axis", "3 numbers, not all zero: the rotation axis (right-hand rule)");
+    m.axis = s.direction("axis", m.axis);
+    m.point = s.vec3("point", m.point, "m");
+    m.angular_velocity = rotation_rate(s, "the mesh's rotation speed is missing", "the rotation speed");
+  }
+  if (motion == 2) {
+    if (!s.has("velocity")) s.missing("velocity", "3 numbers: the mesh's velocity (m/s)");
+    m.velocity = s.vec3("velocity", m.velocity, "m/s");
+  }
+  m.start_time = s.real("start_time", m.start_time, ge(0), "s");
+}
+
+// Reads and places the STL file. Its own errors name it and the problem; this says which scene
+// key led to it. The reader's warnings become scene warnings.
+void load_mesh_file(const Section& s, Scene& sc, MeshSpec& m) {
+  PlacedMesh mesh;
+  try {
+    mesh = load_placed_mesh(m.path, m.scale, m.rotation_axis, m.rotation_angle, m.offset);
+  } catch (const Error& e) {
+    throw Error(s.ctx().where(s.key_path("file"), line_of(s.node("file"))),
+                e.where().empty() ? e.problem() : e.where() + ": " + e.problem(),
+                e.valid().empty() ? "a readable ASCII or binary STL file" : e.valid());
+  }
+  for (const auto& w : mesh.warnings) sc.warnings.push_back(fmt::format("{} (\"{}\"): {}", s.path(), m.name, w));
+  m.vertices = std::move(mesh.vertices);
+  m.triangles = std::move(mesh.triangles);
+}
+
+}  // namespace
 
 // [[wall.mesh]]: an STL surface, placed at load time (scale, then rotation, then offset) and
 // optionally moving rigidly. The file is read here, so a missing or bad file is a scene error
@@ -124,86 +208,51 @@ void read_drum(const Section& wall, Scene& sc) {
 void read_meshes(const Section& wall, Scene& sc) {
   const auto tabs = wall.tables("mesh");
   for (std::size_t i = 0; i < tabs.size(); ++i) {
-    const std::string path = fmt::format("wall.mesh[{}]", i);
-    Section s(wall.ctx(), *tabs[i], path,
+    Section s(wall.ctx(), *tabs[i], fmt::format("wall.mesh[{}]", i),
               {"name", "file", "material", "scale", "offset", "rotation", "motion", "axis", "point", "period", "rpm",
                "angular_velocity", "start_time", "velocity"});
     MeshSpec m;
-    m.name = s.has("name") ? s.name("name", "a unique, non-empty wall name") : fmt::format("mesh{}", i);
-    // The name is also the mesh's group in trajectory.h5 (docs/output.md).
-    s.require(m.name != "." && m.name != ".." && m.name.find_first_of("/:") == std::string::npos, "name",
-              "cannot name the mesh's group in the trajectory", "a name without '/' or ':', other than '.' and '..'");
-    for (const auto& o : sc.meshes)
-      s.require(o.name != m.name, "name", "duplicate mesh name", "a unique name per [[wall.mesh]]");
-    for (const auto& o : sc.planes)
-      s.require(o.name != m.name, "name", "the name of a [[wall.plane]] too", "a name no other wall uses");
-    m.file = s.name("file", "the path of an STL file (ASCII or binary), relative to the scene file");
-    m.path = m.file[0] == '/' ? m.file : folder_of(sc.source_path) + m.file;
-    m.material = material_ref(s, "material", sc);
-    m.scale = s.real("scale", m.scale, gt(0), "file units to m");
-    m.offset = s.vec3("offset", m.offset, "m");
-    if (const toml::table* rt = s.table("rotation")) {
-      const Section r(s.ctx(), *rt, path + ".rotation", {"axis", "angle_deg"});
-      if (!r.has("axis")) r.missing("axis", "3 numbers, not all zero: the axis of the load-time rotation");
-      m.rotation_axis = r.direction("axis", m.rotation_axis);
-      m.rotation_angle = r.req_real("angle_deg", any_real(), "degrees") * kPi / 180;
-    }
-
-    const int motion = s.choice("motion", 0, {"none", "rotation", "translation"});
-    m.motion = motion == 1 ? MeshSpec::Motion::Rotation : motion == 2 ? MeshSpec::Motion::Translation : MeshSpec::Motion::None;
-    const char* rotation_keys[] = {"axis", "point", "period", "rpm", "angular_velocity"};
-    if (motion != 1)
-      for (const char* k : rotation_keys)
-        s.require(!s.has(k), k, std::string(k) + " is only used with motion = \"rotation\"",
-                  "motion = \"rotation\" with axis, point and one of period, rpm or angular_velocity");
-    if (motion != 2)
-      s.require(!s.has("velocity"), "velocity", "velocity is only used with motion = \"translation\"",
-                "motion = \"translation\" with velocity");
-    if (motion == 0)
-      s.require(!s.has("start_time"), "start_time", "start_time is only used by a moving mesh",
-                "motion = \"rotation\" or \"translation\", or drop start_time");
-    if (motion == 1) {
-      if (!s.has("axis")) s.missing("axis", "3 numbers, not all zero: the rotation axis (right-hand rule)");
-      m.axis = s.direction("axis", m.axis);
-      m.point = s.vec3("point", m.point, "m");
-      const char* speed_keys[] = {"period", "rpm", "angular_velocity"};
-      std::vector<std::string> given;
-      for (const char* k : speed_keys)
-        if (s.has(k)) given.push_back(k);
-      const std::string valid = "exactly one of period (s, > 0), rpm (turns per minute) or angular_velocity (rad/s)";
-      if (given.empty()) throw Error(s.ctx().where(path + ".period", s.line()), "the mesh's rotation speed is missing", valid);
-      if (given.size() > 1) s.fail(given[1], "the rotation speed is given twice (" + join(given, " and ") + ")", valid);
-      if (given[0] == "period")
-        m.angular_velocity = 2 * kPi / s.req_real("period", gt(0), "s");
-      else if (given[0] == "rpm")
-        m.angular_velocity = s.req_real("rpm", any_real(), "turns per minute") * 2 * kPi / 60;
-      else
-        m.angular_velocity = s.req_real("angular_velocity", any_real(), "rad/s");
-      s.require(std::isfinite(m.angular_velocity), given[0], "gives an angular velocity too large to represent", valid);
-    }
-    if (motion == 2) {
-      if (!s.has("velocity")) s.missing("velocity", "3 numbers: the mesh's velocity (m/s)");
-      m.velocity = s.vec3("velocity", m.velocity, "m/s");
-    }
-    m.start_time = s.real("start_time", m.start_time, ge(0), "s");
-
-    // The file: its own errors name it and the problem; say which scene key led to it.
-    PlacedMesh mesh;
-    try {
-      mesh = load_placed_mesh(m.path, m.scale, m.rotation_axis, m.rotation_angle, m.offset);
-    } catch (const Error& e) {
-      throw Error(s.ctx().where(s.key_path("file"), line_of(s.node("file"))),
-                  e.where().empty() ? e.problem() : e.where() + ": " + e.problem(),
-                  e.valid().empty() ? "a readable ASCII or binary STL file" : e.valid());
-    }
-    for (const auto& w : mesh.warnings) sc.warnings.push_back(fmt::format("{} (\"{}\"): {}", path, m.name, w));
-    m.vertices = std::move(mesh.vertices);
-    m.triangles = std::move(mesh.triangles);
+    m.name = read_mesh_name(s, i, sc);
+    read_mesh_placement(s, sc, m);
+    read_mesh_motion(s, m);
+    load_mesh_file(s, sc, m);
     sc.meshes.push_back(std::move(m));
   }
 }
 
 // ---- where particles start: insertion, given particles, an initial state ----------------------
+
+namespace {
+
+// insertion.region: a box (lo, hi) or a cylinder (center, axis, radius, length).
+void read_region(const Context& ctx, const toml::table& rt, RegionSpec& r) {
+  // The type decides which keys are valid, so read it before the unknown-key check.
+  Section probe(ctx, rt, "insertion.region", {"type", "lo", "hi", "center", "axis", "radius", "length"});
+  if (!probe.has("type")) probe.missing("type", "one of \"box\", \"cylinder\"");
+  const int kind = probe.choice("type", 0, {"box", "cylinder"});
+  if (kind == 0) {
+    Section b(ctx, rt, "insertion.region", {"type", "lo", "hi"});
+    r.kind = RegionSpec::Kind::Box;
+    auto lo = b.opt_reals<3>("lo", any_real(), "m");
+    if (!lo) b.missing("lo", "3 numbers: the lower corner (m)");
+    auto hi = b.opt_reals<3>("hi", any_real(), "m");
+    if (!hi) b.missing("hi", "3 numbers: the upper corner (m)");
+    r.lo = *lo;
+    r.hi = *hi;
+    for (int k = 0; k < 3; ++k)
+      b.require(r.hi[k] > r.lo[k], "hi", fmt::format("component {} is not above lo ({})", k, num(r.lo[k])),
+                "hi > lo in every component");
+  } else {
+    Section c(ctx, rt, "insertion.region", {"type", "center", "axis", "radius", "length"});
+    r.kind = RegionSpec::Kind::Cylinder;
+    r.center = c.vec3("center", r.center, "m");
+    r.axis = c.direction("axis", r.axis);
+    r.radius = c.req_real("radius", gt(0), "m");
+    r.length = c.req_real("length", gt(0), "m");
+  }
+}
+
+}  // namespace
 
 void read_insertion(const Section& root, Scene& sc) {
   const toml::table* t = root.table("insertion");
@@ -216,33 +265,7 @@ void read_insertion(const Section& root, Scene& sc) {
     s.missing("region",
               "region = { type = \"box\", lo = [..], hi = [..] } or "
               "{ type = \"cylinder\", center = [..], axis = [..], radius = .., length = .. }");
-  {
-    // The type decides which keys are valid, so read it before the unknown-key check.
-    Section probe(root.ctx(), *rt, "insertion.region", {"type", "lo", "hi", "center", "axis", "radius", "length"});
-    if (!probe.has("type")) probe.missing("type", "one of \"box\", \"cylinder\"");
-    const int kind = probe.choice("type", 0, {"box", "cylinder"});
-    RegionSpec& r = in.region;
-    if (kind == 0) {
-      Section b(root.ctx(), *rt, "insertion.region", {"type", "lo", "hi"});
-      r.kind = RegionSpec::Kind::Box;
-      auto lo = b.opt_reals<3>("lo", any_real(), "m");
-      if (!lo) b.missing("lo", "3 numbers: the lower corner (m)");
-      auto hi = b.opt_reals<3>("hi", any_real(), "m");
-      if (!hi) b.missing("hi", "3 numbers: the upper corner (m)");
-      r.lo = *lo;
-      r.hi = *hi;
-      for (int k = 0; k < 3; ++k)
-        b.require(r.hi[k] > r.lo[k], "hi", fmt::format("component {} is not above lo ({})", k, num(r.lo[k])),
-                  "hi > lo in every component");
-    } else {
-      Section c(root.ctx(), *rt, "insertion.region", {"type", "center", "axis", "radius", "length"});
-      r.kind = RegionSpec::Kind::Cylinder;
-      r.center = c.vec3("center", r.center, "m");
-      r.axis = c.direction("axis", r.axis);
-      r.radius = c.req_real("radius", gt(0), "m");
-      r.length = c.req_real("length", gt(0), "m");
-    }
-  }
+  read_region(root.ctx(), *rt, in.region);
   if (s.has("total_count") && s.has("total_mass"))
     s.fail("total_mass", "both total_count and total_mass are given", "at most one of total_count or total_mass");
   in.total_count = s.integer("total_count", in.total_count, 1);
@@ -252,6 +275,46 @@ void read_insertion(const Section& root, Scene& sc) {
   in.velocity = s.vec3("velocity", in.velocity, "m/s");
   in.max_attempts = int(s.integer("max_attempts", in.max_attempts, 1, std::numeric_limits<int>::max()));
 }
+
+namespace {
+
+std::vector<std::string> species_names(const Scene& sc) {
+  std::vector<std::string> names;
+  for (const auto& sp : sc.species) names.push_back(sp.name);
+  return names;
+}
+
+// A given particle's orientation: a quaternion (normalised, with a warning when it was not a
+// unit one), an axis and an angle, or neither (the identity).
+void read_orientation(const Section& s, Scene& sc, ParticleSpec& p) {
+  const bool has_q = s.has("orientation"), has_axis = s.has("rotation_axis"), has_angle = s.has("rotation_angle");
+  const std::string valid_rot =
+      "orientation = [w, x, y, z] (a unit quaternion, body to world), or rotation_axis = [x, y, z] with "
+      "rotation_angle (rad), or neither (the body axes along x, y, z)";
+  if (has_q && (has_axis || has_angle))
+    s.fail(has_axis ? "rotation_axis" : "rotation_angle", "the orientation is given twice", valid_rot);
+  if (has_axis != has_angle)
+    s.fail(has_axis ? "rotation_axis" : "rotation_angle", "rotation_axis and rotation_angle go together", valid_rot);
+  if (has_q) {
+    const auto q = *s.opt_reals<4>("orientation", any_real(), "");
+    const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    s.require(len > 1e-12 && std::isfinite(len), "orientation", "a quaternion of zero length is no rotation",
+              valid_rot);
+    for (int k = 0; k < 4; ++k) p.orientation[std::size_t(k)] = q[std::size_t(k)] / len;
+    if (std::abs(len - 1) > 1e-6)
+      sc.warnings.push_back(fmt::format("{}: orientation {} has length {}; normalised to [{}, {}, {}, {}]",
+                                        s.ctx().where(s.key_path("orientation"), line_of(s.node("orientation"))),
+                                        value_text(*s.node("orientation")), num(len), num(p.orientation[0]),
+                                        num(p.orientation[1]), num(p.orientation[2]), num(p.orientation[3])));
+  } else if (has_axis) {
+    const Vec3d a = s.direction("rotation_axis", {0, 0, 1});
+    const double angle = s.req_real("rotation_angle", any_real(), "rad");
+    const double c = std::cos(0.5 * angle), sn = std::sin(0.5 * angle);
+    p.orientation = {c, sn * a[0], sn * a[1], sn * a[2]};
+  }
+}
+
+}  // namespace
 
 // [[particle]]: one particle each, placed as given before insertion.
 void read_particles(const Section& root, Scene& sc) {
@@ -279,32 +342,7 @@ void read_particles(const Section& root, Scene& sc) {
     p.position = *x;
     p.velocity = s.vec3("velocity", p.velocity, "m/s");
     p.angular_velocity = s.vec3("angular_velocity", p.angular_velocity, "rad/s, world frame");
-    const bool has_q = s.has("orientation"), has_axis = s.has("rotation_axis"), has_angle = s.has("rotation_angle");
-    const std::string valid_rot =
-        "orientation = [w, x, y, z] (a unit quaternion, body to world), or rotation_axis = [x, y, z] with "
-        "rotation_angle (rad), or neither (the body axes along x, y, z)";
-    if (has_q && (has_axis || has_angle))
-      s.fail(has_axis ? "rotation_axis" : "rotation_angle", "the orientation is given twice", valid_rot);
-    if (has_axis != has_angle)
-      s.fail(has_axis ? "rotation_axis" : "rotation_angle",
-             "rotation_axis and rotation_angle go together", valid_rot);
-    if (has_q) {
-      const auto q = *s.opt_reals<4>("orientation", any_real(), "");
-      const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-      s.require(len > 1e-12 && std::isfinite(len), "orientation", "a quaternion of zero length is no rotation",
-                valid_rot);
-      for (int k = 0; k < 4; ++k) p.orientation[std::size_t(k)] = q[std::size_t(k)] / len;
-      if (std::abs(len - 1) > 1e-6)
-        sc.warnings.push_back(fmt::format("{}: orientation {} has length {}; normalised to [{}, {}, {}, {}]",
-                                          s.ctx().where(s.key_path("orientation"), line_of(s.node("orientation"))),
-                                          value_text(*s.node("orientation")), num(len), num(p.orientation[0]),
-                                          num(p.orientation[1]), num(p.orientation[2]), num(p.orientation[3])));
-    } else if (has_axis) {
-      const Vec3d a = s.direction("rotation_axis", {0, 0, 1});
-      const double angle = s.req_real("rotation_angle", any_real(), "rad");
-      const double c = std::cos(0.5 * angle), sn = std::sin(0.5 * angle);
-      p.orientation = {c, sn * a[0], sn * a[1], sn * a[2]};
-    }
+    read_orientation(s, sc, p);
     sc.particles.push_back(p);
   }
 }

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -73,6 +74,32 @@ void read_interaction_values(const Section& s, InteractionSpec& x) {
   x.rolling_friction = s.real("rolling_friction", x.rolling_friction, ge(0), "");
 }
 
+// interaction[i].materials: two known material names, a pair no earlier [[interaction]] lists.
+std::array<std::string, 2> interaction_pair(const Section& s, const Scene& sc, const std::vector<std::string>& names) {
+  const std::string valid = "an array of two material names, e.g. [\"glass\", \"steel\"]; known: " + quoted_list(names);
+  const toml::node* n = s.node("materials");
+  if (!n) s.missing("materials", valid);
+  auto a = n->as_array();
+  if (!a) s.fail("materials", "expected an array of two strings, got " + a_type(*n), valid);
+  if (a->size() != 2) s.fail("materials", fmt::format("has {} elements, expected 2", a->size()), valid);
+  std::array<std::string, 2> mat;
+  for (std::size_t k = 0; k < 2; ++k) {
+    auto str = a->get(k)->as_string();
+    if (!str) s.fail("materials", fmt::format("element {} is not a string", k), valid);
+    mat[k] = str->get();
+    if (sc.material_index(mat[k]) < 0) {
+      const std::string guess = closest(mat[k], names);
+      s.fail("materials",
+             "unknown material \"" + mat[k] + "\"" + (guess.empty() ? "" : "; did you mean \"" + guess + "\"?"), valid);
+    }
+  }
+  for (const auto& other : sc.interactions)
+    if ((other.material_a == mat[0] && other.material_b == mat[1]) ||
+        (other.material_a == mat[1] && other.material_b == mat[0]))
+      s.fail("materials", "this material pair already has an [[interaction]]", "each pair listed at most once");
+  return mat;
+}
+
 }  // namespace
 
 void read_interactions(const Section& root, Scene& sc) {
@@ -86,29 +113,7 @@ void read_interactions(const Section& root, Scene& sc) {
   for (std::size_t i = 0; i < tabs.size(); ++i) {
     Section s(root.ctx(), *tabs[i], fmt::format("interaction[{}]", i),
               {"materials", "restitution", "friction", "rolling_friction"});
-    const std::string valid =
-        "an array of two material names, e.g. [\"glass\", \"steel\"]; known: " + quoted_list(names);
-    const toml::node* n = s.node("materials");
-    if (!n) s.missing("materials", valid);
-    auto a = n->as_array();
-    if (!a) s.fail("materials", "expected an array of two strings, got " + a_type(*n), valid);
-    if (a->size() != 2) s.fail("materials", fmt::format("has {} elements, expected 2", a->size()), valid);
-    std::string mat[2];
-    for (std::size_t k = 0; k < 2; ++k) {
-      auto str = a->get(k)->as_string();
-      if (!str) s.fail("materials", fmt::format("element {} is not a string", k), valid);
-      mat[k] = str->get();
-      if (sc.material_index(mat[k]) < 0) {
-        const std::string guess = closest(mat[k], names);
-        s.fail("materials",
-               "unknown material \"" + mat[k] + "\"" + (guess.empty() ? "" : "; did you mean \"" + guess + "\"?"),
-               valid);
-      }
-    }
-    for (const auto& other : sc.interactions)
-      if ((other.material_a == mat[0] && other.material_b == mat[1]) ||
-          (other.material_a == mat[1] && other.material_b == mat[0]))
-        s.fail("materials", "this material pair already has an [[interaction]]", "each pair listed at most once");
+    const std::array<std::string, 2> mat = interaction_pair(s, sc, names);
     InteractionSpec x = sc.interaction_default;  // unspecified values inherit the default
     x.material_a = mat[0];
     x.material_b = mat[1];
@@ -118,6 +123,53 @@ void read_interactions(const Section& root, Scene& sc) {
 }
 
 // ---- species ---------------------------------------------------------------------------------
+
+namespace {
+
+// shape, and radius (a sphere) or semi_axes and blockiness (a superquadric).
+void read_species_shape(const Section& s, SpeciesSpec& sp) {
+  sp.shape = s.choice("shape", 0, {"sphere", "superquadric"}) == 0 ? ShapeKind::Sphere : ShapeKind::Superquadric;
+  if (sp.shape == ShapeKind::Sphere) {
+    s.require(!s.has("semi_axes"), "semi_axes", "semi_axes is for shape = \"superquadric\"",
+              "for a sphere: radius only");
+    s.require(!s.has("blockiness"), "blockiness", "blockiness is for shape = \"superquadric\"",
+              "for a sphere: radius only");
+    sp.radius = s.req_real("radius", gt(0), "m");
+    sp.semi_axes = {sp.radius, sp.radius, sp.radius};
+  } else {
+    s.require(!s.has("radius"), "radius", "radius is for shape = \"sphere\"",
+              "for a superquadric: semi_axes = [a, b, c] and blockiness = [n1, n2]");
+    auto ax = s.opt_reals<3>("semi_axes", gt(0), "m");
+    if (!ax) s.missing("semi_axes", "semi_axes = [a, b, c], each > 0 (m)");
+    sp.semi_axes = *ax;
+    const auto bl = s.opt_reals<2>("blockiness", closed(2, 10), "").value_or(std::array<double, 2>{2, 2});
+    sp.n1 = bl[0];
+    sp.n2 = bl[1];
+  }
+}
+
+// count or mass_fraction: exactly one, the same one as species[0] (i is this species' index).
+void read_species_amount(const Section& root, const Section& s, std::size_t i, const Scene& sc, SpeciesSpec& sp) {
+  const bool has_count = s.has("count"), has_frac = s.has("mass_fraction");
+  if (has_count && has_frac)
+    s.fail("mass_fraction", "both count and mass_fraction are given",
+           "exactly one of count (an integer >= 0) or mass_fraction (in [0, 1])");
+  // A scene that places its particles itself ([[particle]], [initial_state]) may leave count out (0).
+  const bool places_own = root.has("particle") || root.has("initial_state");
+  if (!has_count && !has_frac && !places_own)
+    throw Error(root.ctx().where(s.path() + ".count", s.line()), "neither count nor mass_fraction is given",
+                "exactly one of count (an integer >= 0) or mass_fraction (in [0, 1])");
+  if (!has_count && !has_frac) sp.count = 0;
+  if (has_count) sp.count = s.integer("count", 0, 0);
+  if (has_frac) sp.mass_fraction = s.real("mass_fraction", 0, closed(0, 1), "");
+  if (i > 0 && (has_count || !has_frac) != (sc.species[0].count >= 0))
+    s.fail(has_count ? "count" : "mass_fraction",
+           std::string("this species gives ") + (has_count ? "count" : "mass_fraction") + " but species[0] gives " +
+               (has_count ? "mass_fraction" : "count"),
+           "every species uses count, or every species uses mass_fraction");
+}
+
+}  // namespace
 
 void read_species(const Section& root, Scene& sc) {
   const auto tabs = root.tables("species");
@@ -131,42 +183,9 @@ void read_species(const Section& root, Scene& sc) {
     sp.name = s.name("name", "a unique, non-empty species name");
     for (const auto& o : sc.species)
       s.require(o.name != sp.name, "name", "duplicate species name", "a unique species name");
-    sp.shape = s.choice("shape", 0, {"sphere", "superquadric"}) == 0 ? ShapeKind::Sphere : ShapeKind::Superquadric;
-    if (sp.shape == ShapeKind::Sphere) {
-      s.require(!s.has("semi_axes"), "semi_axes", "semi_axes is for shape = \"superquadric\"",
-                "for a sphere: radius only");
-      s.require(!s.has("blockiness"), "blockiness", "blockiness is for shape = \"superquadric\"",
-                "for a sphere: radius only");
-      sp.radius = s.req_real("radius", gt(0), "m");
-      sp.semi_axes = {sp.radius, sp.radius, sp.radius};
-    } else {
-      s.require(!s.has("radius"), "radius", "radius is for shape = \"sphere\"",
-                "for a superquadric: semi_axes = [a, b, c] and blockiness = [n1, n2]");
-      auto ax = s.opt_reals<3>("semi_axes", gt(0), "m");
-      if (!ax) s.missing("semi_axes", "semi_axes = [a, b, c], each > 0 (m)");
-      sp.semi_axes = *ax;
-      const auto bl = s.opt_reals<2>("blockiness", closed(2, 10), "").value_or(std::array<double, 2>{2, 2});
-      sp.n1 = bl[0];
-      sp.n2 = bl[1];
-    }
+    read_species_shape(s, sp);
     sp.material = material_ref(s, "material", sc);
-    const bool has_count = s.has("count"), has_frac = s.has("mass_fraction");
-    if (has_count && has_frac)
-      s.fail("mass_fraction", "both count and mass_fraction are given",
-             "exactly one of count (an integer >= 0) or mass_fraction (in [0, 1])");
-    // A scene that places its particles itself ([[particle]], [initial_state]) may leave count out (0).
-    const bool places_own = root.has("particle") || root.has("initial_state");
-    if (!has_count && !has_frac && !places_own)
-      throw Error(root.ctx().where(s.path() + ".count", s.line()), "neither count nor mass_fraction is given",
-                  "exactly one of count (an integer >= 0) or mass_fraction (in [0, 1])");
-    if (!has_count && !has_frac) sp.count = 0;
-    if (has_count) sp.count = s.integer("count", 0, 0);
-    if (has_frac) sp.mass_fraction = s.real("mass_fraction", 0, closed(0, 1), "");
-    if (i > 0 && (has_count || !has_frac) != (sc.species[0].count >= 0))
-      s.fail(has_count ? "count" : "mass_fraction",
-             std::string("this species gives ") + (has_count ? "count" : "mass_fraction") + " but species[0] gives " +
-                 (has_count ? "mass_fraction" : "count"),
-             "every species uses count, or every species uses mass_fraction");
+    read_species_amount(root, s, i, sc, sp);
     sc.species.push_back(sp);
   }
 }
