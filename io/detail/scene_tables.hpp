@@ -3,7 +3,8 @@
 // parse_scene calls them in the order below; later tables refer to earlier ones (a species to
 // its material, a mesh's name to the planes'). io/scene_tables_model.cpp holds the model and the
 // run, io/scene_tables_geometry.cpp the walls and where the particles start. Checks across
-// tables follow once all are read. Not part of the public io interface.
+// tables follow once all are read (io/detail/scene_checks.hpp). Not part of the public io
+// interface.
 #pragma once
 
 #include <optional>
