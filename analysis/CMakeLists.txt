@@ -8,9 +8,9 @@ else()
 endif()
 
 # toml++ does not compile through nvcc (cudafe++ breaks its generic lambdas). These files use no Kokkos,
-# so with a CUDA Kokkos, nvcc_wrapper hands them to the host compiler alone. analyze_reports.cpp holds code
-# split off analyze.cpp and stays host-only with it.
+# so with a CUDA Kokkos, nvcc_wrapper hands them to the host compiler alone. analyze_reports.cpp and
+# compare_reports.cpp hold code split off analyze.cpp and compare_runs.cpp and stay host-only with them.
 if(Kokkos_CXX_COMPILER_ID STREQUAL "NVIDIA")
-  set_source_files_properties(analyze.cpp analyze_reports.cpp compare_runs.cpp frame_measures.cpp
+  set_source_files_properties(analyze.cpp analyze_reports.cpp compare_runs.cpp compare_reports.cpp frame_measures.cpp
                               PROPERTIES COMPILE_OPTIONS --host-only)
 endif()

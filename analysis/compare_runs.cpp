@@ -1,3 +1,7 @@
+// `tumbler compare`: checks that two runs can be compared (one scene, one time step, common
+// frames), measures them frame by frame (per-particle divergence, and the frame measures of
+// tumbler analyze), takes the late frames' time statistics, and hands the findings to the
+// reports (analysis/compare_reports.cpp).
 #include "analysis/compare_runs.hpp"
 
 #include <fmt/core.h>
@@ -5,14 +9,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <sstream>
 #include <unordered_map>
 
+#include "analysis/detail/comparison.hpp"
 #include "analysis/frame_measures.hpp"
 #include "analysis/species_roles.hpp"
 #include "core/error.hpp"
@@ -24,7 +27,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using detail::Check;
+using detail::cnum;
+using detail::Comparison;
+using detail::Divergence;
+using detail::kNaN;
+using detail::Run;
+using detail::Stats;
+
 constexpr std::size_t kMaxSceneDifferences = 8;
 
 // ---- scene identity
@@ -102,13 +112,6 @@ std::vector<std::string> scene_differences(const std::string& a, const std::stri
 
 // ---- a run directory
 
-struct Run {
-  std::string dir;
-  io::Trajectory traj;
-  std::map<std::int64_t, std::int64_t> frame_of_step;  // step -> frame index
-  std::map<std::int64_t, double> time_of_step;
-};
-
 Run open_run(const std::string& dir, const char* which) {
   const std::string what = std::string(which) + " " + dir;
   const char* valid = "a directory written by tumbler run --out DIR, holding trajectory.h5";
@@ -128,12 +131,168 @@ Run open_run(const std::string& dir, const char* which) {
   return r;
 }
 
-// ---- statistics
+// ---- can the runs be compared?
 
-struct Stats {
-  double mean = kNaN, std = kNaN, n_eff = 0;
-  std::size_t n = 0;
+// The same scene (unless allowed otherwise), the same species table, a drum, the same dt.
+void check_comparable(const Run& A, const Run& B, const std::vector<std::string>& diffs, const CompareOptions& opt) {
+  const std::string& dir_a = A.dir;
+  const std::string& dir_b = B.dir;
+  const auto& ma = A.traj.metadata();
+  const auto& mb = B.traj.metadata();
+  const char* same_valid =
+      "two runs of one scene file (they may differ in backend, threads and [simulation] precision); "
+      "--allow-different-scenes compares the statistics of two different scenes";
+  if (!diffs.empty() && !opt.allow_different_scenes) {
+    std::string list;
+    for (const auto& d : diffs) list += (list.empty() ? "" : "; ") + d;
+    throw Error("RUN_B " + dir_b, "is a run of a different scene than RUN_A " + dir_a + ": " + list, same_valid);
+  }
+  const auto& sa = A.traj.species();
+  const auto& sb = B.traj.species();
+  if (sa.size() != sb.size())
+    throw Error("RUN_B " + dir_b, fmt::format("has {} species, RUN_A {}", sb.size(), sa.size()),
+                "runs whose species tables match (the measures compare species by index)");
+  if (!A.traj.drum() || !B.traj.drum())
+    throw Error(!A.traj.drum() ? "RUN_A " + dir_a : "RUN_B " + dir_b, "has no drum (no /drum group and no rotating mesh wall under /walls)",
+                "runs of a drum scene: the statistical measures are taken in the drum's frame");
+
+  if (ma.dt != mb.dt)
+    throw Error("RUN_B " + dir_b, fmt::format("was run with dt = {} s, RUN_A with dt = {} s", mb.dt, ma.dt),
+                "runs with the same time step (frames are matched by step)");
+}
+
+// The steps both runs wrote a frame at, in order.
+std::vector<std::int64_t> common_steps(const Run& A, const Run& B) {
+  std::vector<std::int64_t> steps;
+  for (const auto& [step, k] : A.frame_of_step)
+    if (B.frame_of_step.count(step)) steps.push_back(step);
+  if (steps.empty())
+    throw Error("RUN_A " + A.dir + " and RUN_B " + B.dir,
+                fmt::format("share no frame: RUN_A's steps {}..{}, RUN_B's {}..{}", A.frame_of_step.begin()->first,
+                            A.frame_of_step.rbegin()->first, B.frame_of_step.begin()->first,
+                            B.frame_of_step.rbegin()->first),
+                "runs that wrote frames at the same steps (the same dt and [output] every)");
+  return steps;
+}
+
+// ---- geometry, scales, species roles (from RUN_A; same scene: identical in RUN_B)
+
+struct MeasureSetup {
+  DrumGeometry drum;
+  Vec3d gravity{0, 0, -1};
+  double omega = 0, start_time = 0;  // the drum's angular velocity (rad/s) and when it starts turning (s)
+  std::vector<double> volumes, masses_a, masses_b;  // per species
+  int small = -1, large = -1;                       // the species roles, -1 each without a pair
 };
+
+// Also sets c.r_min, c.v_scale and c.v_scale_what.
+MeasureSetup measure_setup(const Run& A, const Run& B, Comparison& c) {
+  const auto& sa = A.traj.species();
+  const auto& sb = B.traj.species();
+  const auto& d = *A.traj.drum();
+  MeasureSetup ms;
+  ms.drum = validated(DrumGeometry{d.center, d.axis, d.radius, d.length});
+  if (auto g = gravity_from_scene(A.traj.metadata().scene)) ms.gravity = *g;
+  const Vec3d& gravity = ms.gravity;
+  const double g_abs = std::sqrt(gravity[0] * gravity[0] + gravity[1] * gravity[1] + gravity[2] * gravity[2]);
+  double r_min = std::numeric_limits<double>::infinity();
+  ms.volumes.resize(sa.size());
+  ms.masses_a.resize(sa.size());
+  ms.masses_b.resize(sb.size());
+  for (std::size_t s = 0; s < sa.size(); ++s) {
+    r_min = std::min(r_min, sa[s].bounding_radius);
+    ms.volumes[s] = sa[s].volume();
+    ms.masses_a[s] = sa[s].mass;
+    ms.masses_b[s] = sb[s].mass;
+  }
+  if (!(r_min > 0)) throw Error("RUN_A " + A.dir + "/trajectory.h5:/species", "has no positive bounding radius");
+  ms.omega = d.angular_velocity;
+  ms.start_time = d.start_time;
+  c.r_min = r_min;
+  c.v_scale = ms.omega != 0 ? std::abs(ms.omega) * ms.drum.radius : std::sqrt(g_abs * ms.drum.radius);
+  c.v_scale_what = ms.omega != 0 ? "drum wall speed |omega| R" : "sqrt(|g| R), the drum not turning";
+  const SpeciesRoles roles = species_roles(ms.volumes);
+  ms.small = roles.binary() ? roles.small : -1;
+  ms.large = roles.binary() ? roles.large : -1;
+  return ms;
+}
+
+// The statistical window: the second half of the common frames at or after the drum starts
+// turning (all common frames when it never turns). Returns the index of its first frame.
+std::size_t window_begin(const std::vector<std::int64_t>& steps, const Run& A, const MeasureSetup& ms) {
+  std::vector<std::size_t> turning;
+  for (std::size_t i = 0; i < steps.size(); ++i)
+    if (ms.omega == 0 || A.time_of_step.at(steps[i]) >= ms.start_time) turning.push_back(i);
+  if (turning.empty())
+    for (std::size_t i = 0; i < steps.size(); ++i) turning.push_back(i);
+  return turning[turning.size() / 2];
+}
+
+// ---- early frames: per-particle divergence
+
+Divergence frame_divergence(const io::TrajectoryFrame& fa, const io::TrajectoryFrame& fb, std::int64_t step,
+                            double r_min, double v_scale) {
+  Divergence dv;
+  dv.step = step;
+  dv.time = fa.time;
+  std::unordered_map<std::int64_t, std::size_t> index_a;
+  index_a.reserve(fa.id.size());
+  for (std::size_t j = 0; j < fa.id.size(); ++j) index_a[fa.id[j]] = j;
+  double sum_p = 0, sum_v = 0;
+  for (std::size_t j = 0; j < fb.id.size(); ++j) {
+    const auto it = index_a.find(fb.id[j]);
+    if (it == index_a.end()) continue;
+    const std::size_t ja = it->second;
+    double dp = 0, dvv = 0;
+    for (int c = 0; c < 3; ++c) {
+      dp += (fb.position[j][c] - fa.position[ja][c]) * (fb.position[j][c] - fa.position[ja][c]);
+      dvv += (fb.velocity[j][c] - fa.velocity[ja][c]) * (fb.velocity[j][c] - fa.velocity[ja][c]);
+    }
+    dp = std::sqrt(dp) / r_min;
+    dvv = std::sqrt(dvv) / v_scale;
+    dv.max_pos = std::max(dv.max_pos, dp);
+    dv.max_vel = std::max(dv.max_vel, dvv);
+    sum_p += dp * dp;
+    sum_v += dvv * dvv;
+    ++dv.matched;
+  }
+  dv.unmatched = fa.id.size() + fb.id.size() - 2 * dv.matched;
+  if (dv.matched > 0) {
+    dv.rms_pos = std::sqrt(sum_p / double(dv.matched));
+    dv.rms_vel = std::sqrt(sum_v / double(dv.matched));
+  }
+  return dv;
+}
+
+// Every common frame of both runs: its divergence and both runs' frame measures (with the
+// Lacey cells of RUN_A's bed at the window's first frame, the same for every frame).
+void measure_frames(const Run& A, const Run& B, const MeasureSetup& ms, const CompareOptions& opt, Comparison& c) {
+  const unsigned fields = io::kId | io::kSpecies | io::kPosition | io::kVelocity;
+  FrameMeasureOptions mo;
+  mo.axial_bins = opt.axial_bins;
+  {
+    const io::TrajectoryFrame f = A.traj.read_frame(A.frame_of_step.at(c.steps[c.late_begin]), fields);
+    mo.lacey = lacey_cells_for_bed(f.position, f.species, ms.volumes, ms.small, ms.large, ms.drum, ms.gravity);
+  }
+  for (std::size_t i = 0; i < c.steps.size(); ++i) {
+    const io::TrajectoryFrame fa = A.traj.read_frame(A.frame_of_step.at(c.steps[i]), fields);
+    const io::TrajectoryFrame fb = B.traj.read_frame(B.frame_of_step.at(c.steps[i]), fields);
+    c.divergence.push_back(frame_divergence(fa, fb, c.steps[i], c.r_min, c.v_scale));
+    c.per_a.push_back(
+        measure_frame(fa.position, fa.velocity, fa.species, ms.masses_a, ms.small, ms.large, ms.drum, ms.gravity, mo));
+    c.per_b.push_back(
+        measure_frame(fb.position, fb.velocity, fb.species, ms.masses_b, ms.small, ms.large, ms.drum, ms.gravity, mo));
+  }
+}
+
+template <class Pred>
+std::ptrdiff_t first_frame_where(const std::vector<Divergence>& div, Pred pred) {
+  for (std::size_t i = 0; i < div.size(); ++i)
+    if (pred(div[i])) return std::ptrdiff_t(i);
+  return -1;
+}
+
+// ---- late frames: time statistics
 
 // Mean, standard deviation and effective sample size n / (1 + 2 sum rho_k), the autocorrelation
 // summed up to its first non-positive lag, of the finite values.
@@ -176,13 +335,6 @@ struct Quantity {
   double floor_abs = 0, floor_rel = 0;
 };
 
-struct Check {
-  std::string name, unit, floor_what;
-  Stats a, b;
-  double difference = kNaN, tolerance = kNaN, floor = kNaN;
-  std::string verdict;  // "agree", "DIFFER", "n/a"
-};
-
 Check check(const Quantity& q, double k) {
   Check c{q.name, q.unit, q.floor_what, stats(q.a), stats(q.b), kNaN, kNaN, kNaN, "n/a"};
   if (c.a.n < 2 || c.b.n < 2) return c;
@@ -193,44 +345,29 @@ Check check(const Quantity& q, double k) {
   return c;
 }
 
-// ---- output helpers
-
-std::string jnum(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
-std::string jstr(const std::string& s) {
-  std::string o = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') o += '\\', o += ch;
-    else if (ch == '\n') o += "\\n";
-    else if (static_cast<unsigned char>(ch) < 0x20) o += fmt::format("\\u{:04x}", int(ch));
-    else o += ch;
+// The checked quantities over the statistical window (frames late_begin onwards), each with
+// its tolerance floor.
+std::vector<Check> late_statistics(const Comparison& c, double sigmas) {
+  Quantity q[] = {
+      {"kinetic_energy", "J", "2 % of the larger mean", {}, {}, 0, 0.02},
+      {"angle_of_repose", "deg", "1 degree", {}, {}, 1.0, 0},
+      {"axial_segregation_ratio", "", "0.02", {}, {}, 0.02, 0},
+      {"radial_segregation_index", "", "0.02", {}, {}, 0.02, 0},
+      {"lacey_index", "", "0.02", {}, {}, 0.02, 0},
+  };
+  for (std::size_t i = c.late_begin; i < c.per_a.size(); ++i) {
+    const FrameMeasures& x = c.per_a[i];
+    const FrameMeasures& y = c.per_b[i];
+    q[0].a.push_back(x.kinetic_energy), q[0].b.push_back(y.kinetic_energy);
+    q[1].a.push_back(x.angle_deg), q[1].b.push_back(y.angle_deg);
+    q[2].a.push_back(x.axial_ratio), q[2].b.push_back(y.axial_ratio);
+    q[3].a.push_back(x.radial_index), q[3].b.push_back(y.radial_index);
+    q[4].a.push_back(x.lacey), q[4].b.push_back(y.lacey);
   }
-  return o + "\"";
+  std::vector<Check> checks;
+  for (const auto& x : q) checks.push_back(check(x, sigmas));
+  return checks;
 }
-
-std::string cnum(double v) {
-  if (std::isnan(v)) return "nan";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
-std::string short_num(double v) {
-  if (!std::isfinite(v)) return "n/a";
-  return fmt::format("{:.4g}", v);
-}
-
-struct Divergence {
-  std::int64_t step = 0;
-  double time = 0;
-  std::size_t matched = 0, unmatched = 0;
-  double max_pos = 0, rms_pos = 0, max_vel = 0, rms_vel = 0;
-};
 
 }  // namespace
 
@@ -239,151 +376,23 @@ CompareResult compare_runs(const std::string& dir_a, const std::string& dir_b, c
   if (opt.divergence_threshold <= 0)
     throw Error("--divergence-threshold", "is " + cnum(opt.divergence_threshold), "> 0 (a fraction of the smallest radius)");
   if (opt.axial_bins < 1) throw Error("--axial-bins", "is " + std::to_string(opt.axial_bins), ">= 1");
-  Run A = open_run(dir_a, "RUN_A");
-  Run B = open_run(dir_b, "RUN_B");
-  const auto& ma = A.traj.metadata();
-  const auto& mb = B.traj.metadata();
+  const Run A = open_run(dir_a, "RUN_A");
+  const Run B = open_run(dir_b, "RUN_B");
 
-  // Same scene?
-  const std::vector<std::string> diffs = scene_differences(ma.scene, mb.scene);
-  const char* same_valid =
-      "two runs of one scene file (they may differ in backend, threads and [simulation] precision); "
-      "--allow-different-scenes compares the statistics of two different scenes";
-  if (!diffs.empty() && !opt.allow_different_scenes) {
-    std::string list;
-    for (const auto& d : diffs) list += (list.empty() ? "" : "; ") + d;
-    throw Error("RUN_B " + dir_b, "is a run of a different scene than RUN_A " + dir_a + ": " + list, same_valid);
-  }
-  const auto& sa = A.traj.species();
-  const auto& sb = B.traj.species();
-  if (sa.size() != sb.size())
-    throw Error("RUN_B " + dir_b, fmt::format("has {} species, RUN_A {}", sb.size(), sa.size()),
-                "runs whose species tables match (the measures compare species by index)");
-  if (!A.traj.drum() || !B.traj.drum())
-    throw Error(!A.traj.drum() ? "RUN_A " + dir_a : "RUN_B " + dir_b, "has no drum (no /drum group and no rotating mesh wall under /walls)",
-                "runs of a drum scene: the statistical measures are taken in the drum's frame");
-
-  if (ma.dt != mb.dt)
-    throw Error("RUN_B " + dir_b, fmt::format("was run with dt = {} s, RUN_A with dt = {} s", mb.dt, ma.dt),
-                "runs with the same time step (frames are matched by step)");
-
-  // Common frames, by step.
-  std::vector<std::int64_t> steps;
-  for (const auto& [step, k] : A.frame_of_step)
-    if (B.frame_of_step.count(step)) steps.push_back(step);
-  if (steps.empty())
-    throw Error("RUN_A " + dir_a + " and RUN_B " + dir_b,
-                fmt::format("share no frame: RUN_A's steps {}..{}, RUN_B's {}..{}", A.frame_of_step.begin()->first,
-                            A.frame_of_step.rbegin()->first, B.frame_of_step.begin()->first,
-                            B.frame_of_step.rbegin()->first),
-                "runs that wrote frames at the same steps (the same dt and [output] every)");
-
-  // Geometry, scales, species roles (from RUN_A; same scene: identical in RUN_B).
-  const auto& d = *A.traj.drum();
-  const DrumGeometry drum = validated(DrumGeometry{d.center, d.axis, d.radius, d.length});
-  Vec3d gravity{0, 0, -1};
-  if (auto g = gravity_from_scene(ma.scene)) gravity = *g;
-  const double g_abs = std::sqrt(gravity[0] * gravity[0] + gravity[1] * gravity[1] + gravity[2] * gravity[2]);
-  double r_min = std::numeric_limits<double>::infinity();
-  std::vector<double> volumes(sa.size()), masses_a(sa.size()), masses_b(sb.size());
-  for (std::size_t s = 0; s < sa.size(); ++s) {
-    r_min = std::min(r_min, sa[s].bounding_radius);
-    volumes[s] = sa[s].volume();
-    masses_a[s] = sa[s].mass;
-    masses_b[s] = sb[s].mass;
-  }
-  if (!(r_min > 0)) throw Error("RUN_A " + dir_a + "/trajectory.h5:/species", "has no positive bounding radius");
-  const double omega = d.angular_velocity;
-  const double v_scale = omega != 0 ? std::abs(omega) * drum.radius : std::sqrt(g_abs * drum.radius);
-  const std::string v_scale_what = omega != 0 ? "drum wall speed |omega| R" : "sqrt(|g| R), the drum not turning";
-  const SpeciesRoles roles = species_roles(volumes);
-  const int small = roles.binary() ? roles.small : -1, large = roles.binary() ? roles.large : -1;
-
-  // The statistical window: the second half of the common frames at or after the drum starts
-  // turning (all common frames when it never turns).
-  std::vector<std::size_t> turning;
-  for (std::size_t i = 0; i < steps.size(); ++i)
-    if (omega == 0 || A.time_of_step[steps[i]] >= d.start_time) turning.push_back(i);
-  if (turning.empty())
-    for (std::size_t i = 0; i < steps.size(); ++i) turning.push_back(i);
-  const std::size_t late_begin = turning[turning.size() / 2];
-
-  const unsigned fields = io::kId | io::kSpecies | io::kPosition | io::kVelocity;
-  FrameMeasureOptions mo;
-  mo.axial_bins = opt.axial_bins;
-  {
-    const io::TrajectoryFrame f = A.traj.read_frame(A.frame_of_step[steps[late_begin]], fields);
-    mo.lacey = lacey_cells_for_bed(f.position, f.species, volumes, small, large, drum, gravity);
-  }
-
-  std::vector<Divergence> div;
-  Quantity q[] = {
-      {"kinetic_energy", "J", "2 % of the larger mean", {}, {}, 0, 0.02},
-      {"angle_of_repose", "deg", "1 degree", {}, {}, 1.0, 0},
-      {"axial_segregation_ratio", "", "0.02", {}, {}, 0.02, 0},
-      {"radial_segregation_index", "", "0.02", {}, {}, 0.02, 0},
-      {"lacey_index", "", "0.02", {}, {}, 0.02, 0},
-  };
-  std::vector<FrameMeasures> per_a, per_b;
-  for (std::size_t i = 0; i < steps.size(); ++i) {
-    const io::TrajectoryFrame fa = A.traj.read_frame(A.frame_of_step[steps[i]], fields);
-    const io::TrajectoryFrame fb = B.traj.read_frame(B.frame_of_step[steps[i]], fields);
-    Divergence dv;
-    dv.step = steps[i];
-    dv.time = fa.time;
-    std::unordered_map<std::int64_t, std::size_t> index_a;
-    index_a.reserve(fa.id.size());
-    for (std::size_t j = 0; j < fa.id.size(); ++j) index_a[fa.id[j]] = j;
-    double sum_p = 0, sum_v = 0;
-    for (std::size_t j = 0; j < fb.id.size(); ++j) {
-      const auto it = index_a.find(fb.id[j]);
-      if (it == index_a.end()) continue;
-      const std::size_t ja = it->second;
-      double dp = 0, dvv = 0;
-      for (int c = 0; c < 3; ++c) {
-        dp += (fb.position[j][c] - fa.position[ja][c]) * (fb.position[j][c] - fa.position[ja][c]);
-        dvv += (fb.velocity[j][c] - fa.velocity[ja][c]) * (fb.velocity[j][c] - fa.velocity[ja][c]);
-      }
-      dp = std::sqrt(dp) / r_min;
-      dvv = std::sqrt(dvv) / v_scale;
-      dv.max_pos = std::max(dv.max_pos, dp);
-      dv.max_vel = std::max(dv.max_vel, dvv);
-      sum_p += dp * dp;
-      sum_v += dvv * dvv;
-      ++dv.matched;
-    }
-    dv.unmatched = fa.id.size() + fb.id.size() - 2 * dv.matched;
-    if (dv.matched > 0) {
-      dv.rms_pos = std::sqrt(sum_p / double(dv.matched));
-      dv.rms_vel = std::sqrt(sum_v / double(dv.matched));
-    }
-    div.push_back(dv);
-    per_a.push_back(measure_frame(fa.position, fa.velocity, fa.species, masses_a, small, large, drum, gravity, mo));
-    per_b.push_back(measure_frame(fb.position, fb.velocity, fb.species, masses_b, small, large, drum, gravity, mo));
-    if (i >= late_begin) {
-      const FrameMeasures& x = per_a.back();
-      const FrameMeasures& y = per_b.back();
-      q[0].a.push_back(x.kinetic_energy), q[0].b.push_back(y.kinetic_energy);
-      q[1].a.push_back(x.angle_deg), q[1].b.push_back(y.angle_deg);
-      q[2].a.push_back(x.axial_ratio), q[2].b.push_back(y.axial_ratio);
-      q[3].a.push_back(x.radial_index), q[3].b.push_back(y.radial_index);
-      q[4].a.push_back(x.lacey), q[4].b.push_back(y.lacey);
-    }
-  }
-  std::vector<Check> checks;
-  bool agree = true;
-  for (const auto& x : q) {
-    checks.push_back(check(x, opt.sigmas));
-    if (checks.back().verdict == "DIFFER") agree = false;
-  }
-  auto first_where = [&](auto pred) -> std::ptrdiff_t {
-    for (std::size_t i = 0; i < div.size(); ++i)
-      if (pred(div[i])) return std::ptrdiff_t(i);
-    return -1;
-  };
-  const std::ptrdiff_t first_div = first_where([&](const Divergence& x) { return x.max_pos > opt.divergence_threshold; });
-  const std::ptrdiff_t first_decor = first_where([&](const Divergence& x) { return x.rms_pos >= 1.0; });
-  const std::ptrdiff_t first_unmatched = first_where([&](const Divergence& x) { return x.unmatched > 0; });
+  Comparison c;
+  c.scene_differences = scene_differences(A.traj.metadata().scene, B.traj.metadata().scene);
+  check_comparable(A, B, c.scene_differences, opt);
+  c.steps = common_steps(A, B);
+  const MeasureSetup ms = measure_setup(A, B, c);
+  c.late_begin = window_begin(c.steps, A, ms);
+  measure_frames(A, B, ms, opt, c);
+  c.checks = late_statistics(c, opt.sigmas);
+  for (const auto& x : c.checks)
+    if (x.verdict == "DIFFER") c.agree = false;
+  c.first_div =
+      first_frame_where(c.divergence, [&](const Divergence& x) { return x.max_pos > opt.divergence_threshold; });
+  c.first_decor = first_frame_where(c.divergence, [&](const Divergence& x) { return x.rms_pos >= 1.0; });
+  c.first_unmatched = first_frame_where(c.divergence, [&](const Divergence& x) { return x.unmatched > 0; });
 
   // ---- outputs
   const fs::path out_dir = opt.out_dir.empty() ? fs::path(dir_b) : fs::path(opt.out_dir);
@@ -391,136 +400,12 @@ CompareResult compare_runs(const std::string& dir_a, const std::string& dir_b, c
   fs::create_directories(out_dir, ec);
   if (ec) throw Error("--out " + out_dir.string(), "cannot create the directory: " + ec.message(), "a writable location");
   CompareResult res;
-  res.agree = agree;
+  res.agree = c.agree;
   res.json_path = (out_dir / "compare.json").string();
   res.csv_path = (out_dir / "compare_frames.csv").string();
-
-  {
-    std::ofstream c(res.csv_path);
-    if (!c) throw Error(res.csv_path, "cannot create the CSV file", "a writable location");
-    c << "# tumbler compare: RUN_A " << dir_a << " (" << ma.backend << ", " << ma.precision << "), RUN_B " << dir_b
-      << " (" << mb.backend << ", " << mb.precision << ")\n";
-    c << "# position differences / smallest bounding radius " << cnum(r_min) << " m; velocity differences / "
-      << v_scale_what << " = " << cnum(v_scale) << " m/s; in_window: frame in the statistical window\n";
-    c << "step,time_s,matched,unmatched,max_position,rms_position,max_velocity,rms_velocity,in_window,"
-         "kinetic_energy_a,kinetic_energy_b,angle_a,angle_b,axial_ratio_a,axial_ratio_b,radial_index_a,"
-         "radial_index_b,lacey_a,lacey_b\n";
-    for (std::size_t i = 0; i < div.size(); ++i) {
-      const auto& x = div[i];
-      const auto& a = per_a[i];
-      const auto& b = per_b[i];
-      c << x.step << ',' << cnum(x.time) << ',' << x.matched << ',' << x.unmatched << ',' << cnum(x.max_pos) << ','
-        << cnum(x.rms_pos) << ',' << cnum(x.max_vel) << ',' << cnum(x.rms_vel) << ',' << (i >= late_begin ? 1 : 0)
-        << ',' << cnum(a.kinetic_energy) << ',' << cnum(b.kinetic_energy) << ',' << cnum(a.angle_deg) << ','
-        << cnum(b.angle_deg) << ',' << cnum(a.axial_ratio) << ',' << cnum(b.axial_ratio) << ','
-        << cnum(a.radial_index) << ',' << cnum(b.radial_index) << ',' << cnum(a.lacey) << ',' << cnum(b.lacey)
-        << '\n';
-    }
-    c.close();
-    if (!c) throw Error(res.csv_path, "could not be written completely");
-  }
-
-  auto frame_ref = [&](std::ptrdiff_t i) -> std::string {
-    if (i < 0) return "null";
-    return fmt::format("{{\"step\": {}, \"time\": {}}}", div[i].step, jnum(div[i].time));
-  };
-  auto run_json = [&](const Run& r) {
-    const auto& m = r.traj.metadata();
-    return fmt::format(
-        "{{\"dir\": {}, \"backend\": {}, \"precision\": {}, \"code_version\": {}, \"kokkos_version\": {}, \"dt\": {}, "
-        "\"frames\": {}}}",
-        jstr(r.dir), jstr(m.backend), jstr(m.precision), jstr(m.code_version), jstr(m.kokkos_version), jnum(m.dt),
-        r.frame_of_step.size());
-  };
-  {
-    std::ofstream j(res.json_path);
-    if (!j) throw Error(res.json_path, "cannot create the file", "a writable location");
-    j << "{\n  \"run_a\": " << run_json(A) << ",\n  \"run_b\": " << run_json(B) << ",\n";
-    j << "  \"same_scene\": " << (diffs.empty() ? "true" : "false") << ",\n  \"scene_differences\": [";
-    for (std::size_t i = 0; i < diffs.size(); ++i) j << (i ? ", " : "") << jstr(diffs[i]);
-    j << "],\n  \"common_frames\": " << steps.size() << ",\n";
-    j << "  \"divergence\": {\n    \"length_scale_m\": " << jnum(r_min)
-      << ", \"length_scale\": \"smallest bounding radius\",\n    \"velocity_scale_m_s\": " << jnum(v_scale)
-      << ", \"velocity_scale\": " << jstr(v_scale_what) << ",\n    \"threshold\": " << jnum(opt.divergence_threshold)
-      << ",\n    \"first_above_threshold\": " << frame_ref(first_div)
-      << ",\n    \"first_decorrelated\": " << frame_ref(first_decor)
-      << ",\n    \"first_unmatched\": " << frame_ref(first_unmatched) << ",\n    \"frames\": [\n";
-    for (std::size_t i = 0; i < div.size(); ++i) {
-      const auto& x = div[i];
-      j << fmt::format(
-          "      {{\"step\": {}, \"time\": {}, \"matched\": {}, \"unmatched\": {}, \"max_position\": {}, "
-          "\"rms_position\": {}, \"max_velocity\": {}, \"rms_velocity\": {}}}{}\n",
-          x.step, jnum(x.time), x.matched, x.unmatched, jnum(x.max_pos), jnum(x.rms_pos), jnum(x.max_vel),
-          jnum(x.rms_vel), i + 1 < div.size() ? "," : "");
-    }
-    j << "    ]\n  },\n";
-    j << "  \"statistics\": {\n    \"window\": {\"first_step\": " << steps[late_begin] << ", \"last_step\": "
-      << steps.back() << ", \"t_start\": " << jnum(div[late_begin].time) << ", \"t_end\": " << jnum(div.back().time)
-      << ", \"frames\": " << (steps.size() - late_begin) << "},\n    \"sigmas\": " << jnum(opt.sigmas)
-      << ",\n    \"quantities\": [\n";
-    for (std::size_t i = 0; i < checks.size(); ++i) {
-      const auto& c = checks[i];
-      j << fmt::format(
-          "      {{\"name\": {}, \"unit\": {}, \"mean_a\": {}, \"mean_b\": {}, \"std_a\": {}, \"std_b\": {}, "
-          "\"n_eff_a\": {}, \"n_eff_b\": {}, \"difference\": {}, \"floor\": {}, \"floor_rule\": {}, "
-          "\"tolerance\": {}, \"verdict\": {}}}{}\n",
-          jstr(c.name), jstr(c.unit), jnum(c.a.mean), jnum(c.b.mean), jnum(c.a.std), jnum(c.b.std), jnum(c.a.n_eff),
-          jnum(c.b.n_eff), jnum(c.difference), jnum(c.floor), jstr(c.floor_what), jnum(c.tolerance), jstr(c.verdict),
-          i + 1 < checks.size() ? "," : "");
-    }
-    j << "    ]\n  },\n  \"agree\": " << (agree ? "true" : "false") << "\n}\n";
-    j.close();
-    if (!j) throw Error(res.json_path, "could not be written completely");
-  }
-
-  if (opt.verbose) {
-    fmt::print("tumbler compare\n  RUN_A {}: {} backend, {}, dt {} s, {} frames\n  RUN_B {}: {} backend, {}, dt {} s, {} frames\n",
-               dir_a, ma.backend, ma.precision, ma.dt, A.frame_of_step.size(), dir_b, mb.backend, mb.precision, mb.dt,
-               B.frame_of_step.size());
-    if (!diffs.empty()) {
-      fmt::print("  different scenes (--allow-different-scenes):\n");
-      for (const auto& x : diffs) fmt::print("    {}\n", x);
-    }
-    fmt::print("\nDivergence over {} common frames (matched by persistent id; position / smallest radius {:.4g} m, "
-               "velocity / {} {:.4g} m/s)\n",
-               steps.size(), r_min, v_scale_what, v_scale);
-    fmt::print("  {:>9} {:>9} {:>7} {:>11} {:>11} {:>11} {:>11}\n", "step", "time_s", "matched", "max_dx", "rms_dx",
-               "max_dv", "rms_dv");
-    // The early frames, then every frame up to the first above the threshold, then a sparse tail.
-    const std::size_t dense = std::max<std::size_t>(10, first_div < 0 ? 0 : std::size_t(first_div) + 2);
-    for (std::size_t i = 0; i < div.size(); ++i) {
-      if (i >= dense && i + 1 != div.size() && i % 5 != 0) continue;
-      const auto& x = div[i];
-      fmt::print("  {:>9} {:>9.4g} {:>7} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e}{}\n", x.step, x.time, x.matched,
-                 x.max_pos, x.rms_pos, x.max_vel, x.rms_vel,
-                 std::ptrdiff_t(i) == first_div ? "  <- first above threshold" : "");
-    }
-    if (first_div < 0)
-      fmt::print("  max position difference stays below {:g} of the smallest radius in every common frame\n",
-                 opt.divergence_threshold);
-    else
-      fmt::print("  first frame above {:g} of the smallest radius: step {} (t = {:.4g} s); runs decorrelated "
-                 "(rms >= 1 radius): {}\n  (divergence is expected: contacts amplify round-off; only the "
-                 "statistics below are checked)\n",
-                 opt.divergence_threshold, div[first_div].step, div[first_div].time,
-                 first_decor < 0 ? std::string("never") : fmt::format("step {} (t = {:.4g} s)", div[first_decor].step,
-                                                                      div[first_decor].time));
-    if (first_unmatched >= 0)
-      fmt::print("  particles present in one run only from step {} (insertion or removal differs)\n",
-                 div[first_unmatched].step);
-    fmt::print("\nStatistics over {} frames, t = {:.4g} .. {:.4g} s (tolerance = {:g} sqrt(s_A^2/n_A + s_B^2/n_B) + "
-               "floor, n = effective samples)\n",
-               steps.size() - late_begin, div[late_begin].time, div.back().time, opt.sigmas);
-    fmt::print("  {:<26} {:>11} {:>11} {:>11} {:>11} {:>6}\n", "quantity", "run A", "run B", "difference",
-               "tolerance", "verdict");
-    for (const auto& c : checks)
-      fmt::print("  {:<26} {:>11} {:>11} {:>11} {:>11} {:>6}\n", c.name + (c.unit.empty() ? "" : " (" + c.unit + ")"),
-                 short_num(c.a.mean), short_num(c.b.mean), short_num(c.difference), short_num(c.tolerance), c.verdict);
-    fmt::print("\n{}: {}\n  wrote {} and {}\n",
-               agree ? "AGREE" : "DIFFER",
-               agree ? "every statistical check agrees within its tolerance" : "a statistical check is outside its tolerance",
-               res.json_path, res.csv_path);
-  }
+  detail::write_frames_csv(res.csv_path, A, B, c);
+  detail::write_json(res.json_path, A, B, c, opt);
+  if (opt.verbose) detail::print_report(A, B, c, opt, res);
   return res;
 }
 
