@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "core/scene.hpp"
-#include "kernels/engine/stepper.hpp"
+#include "kernels/engine/reports.hpp"
 
 namespace tumbler::app {
 

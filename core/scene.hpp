@@ -16,7 +16,7 @@ enum class Precision { Double, Float };
 enum class ShapeKind { Sphere, Superquadric };
 enum class Accumulation { Auto, HalfAtomic, HalfScatter, Full };
 // Row kernels (sphere pairs, every list in "full" mode): one thread per row (Range) or rows of a
-// team with each row's partners over vector lanes (Team; kernels/forces/force_accumulation.hpp).
+// team with each row's partners over vector lanes (Team; kernels/forces/accumulation.hpp).
 enum class PairPolicy { Range, Team };
 enum class DampingForm { Liggghts, Exact };    // Exact: beta calibrated so the Hertz model gives e
 enum class CurvatureRule { Mean, Gaussian, Bounding };  // effective radius of a superquadric contact

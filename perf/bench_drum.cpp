@@ -4,7 +4,7 @@
 //              [--accumulation A] [--pair-policy range|team [--team-size T] [--vector-length V]]
 //              [--save CKPT | --resume CKPT [--tile K]]
 // --pair-policy team: the row kernels on a team policy, T rows per team, V vector lanes per row
-// (kernels/forces/force_accumulation.hpp; 0 = the backend's default), for measuring the GPU's choices.
+// (kernels/forces/accumulation.hpp; 0 = the backend's default), for measuring the GPU's choices.
 // --tile K replicates the resumed bed K times along the drum axis in a drum K times as long: a
 // settled bed of any size without settling it (scaling runs; contact springs start at zero).
 // memory_bytes_per_particle: growth of the resident set from before the engine was made to the

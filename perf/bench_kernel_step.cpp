@@ -18,7 +18,7 @@
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
 #include "kernels/search/contact_history.hpp"
-#include "kernels/forces/contact_kernel.hpp"
+#include "kernels/forces/sphere_pair.hpp"
 #include "kernels/search/neighbor_list.hpp"
 #include "kernels/physics/rigid_rotation.hpp"
 #include "kernels/engine/stepper.hpp"
@@ -94,7 +94,7 @@ void BM_ContactForces(benchmark::State& st) {
 template <class Real, class Exec>
 void BM_InitialIntegrate(benchmark::State& st) {
   auto& sim = bed<Real, Exec>();
-  for (auto _ : st) { sim.initial_integrate(); Kokkos::fence(); }
+  for (auto _ : st) { sim.open_kick_and_drift(); Kokkos::fence(); }
   counters(st, sim);
 }
 

@@ -10,18 +10,21 @@
 
 #include "core/scene.hpp"
 #include "core/state.hpp"
-#include "kernels/engine/stepper.hpp"
+#include "kernels/engine/reports.hpp"
 
 namespace tumbler {
 
 class Engine {
  public:
   virtual ~Engine() = default;
+  // A fresh start: the scene's given particles, the first insertion batch, the initial forces.
   virtual void setup() = 0;
   virtual void advance(std::int64_t steps) = 0;
   // Stops after the step at which the stability guard trips (report().guard); returns the
   // steps taken.
   virtual std::int64_t advance_guarded(std::int64_t steps) = 0;
+  // The time step (s): the engine owns it; callers count steps with it.
+  virtual double dt() const = 0;
   virtual double time() const = 0;
   virtual std::int64_t step() const = 0;
   virtual double drum_angle() const = 0;

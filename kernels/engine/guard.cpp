@@ -1,9 +1,9 @@
-// The stability guard's speed scale (kernels/engine/stepper.hpp, guard_reference_speed).
+// The stability guard's speed scale (kernels/engine/reports.hpp, guard_reference_speed).
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
-#include "kernels/engine/stepper.hpp"
+#include "kernels/engine/reports.hpp"
 
 namespace tumbler {
 namespace {

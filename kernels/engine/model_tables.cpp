@@ -1,7 +1,8 @@
 #include <cmath>
 
 #include "kernels/physics/restitution.hpp"
-#include "kernels/engine/stepper.hpp"
+#include "core/error.hpp"
+#include "kernels/engine/reports.hpp"
 #include "shapes/mass_properties.hpp"
 
 namespace tumbler {

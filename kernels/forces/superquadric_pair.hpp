@@ -15,7 +15,8 @@
 #pragma once
 
 #include "kernels/search/contact_history.hpp"
-#include "kernels/forces/contact_kernel.hpp"
+#include "kernels/forces/pair_force.hpp"
+#include "kernels/forces/sphere_pair.hpp"
 #include "kernels/geometry/superquadric_contact.hpp"
 
 namespace tumbler {
@@ -25,10 +26,6 @@ inline constexpr int kSqHistoryWidth = 11;
 inline constexpr int kSqGapSlot = 10;
 
 
-template <class Real>
-KOKKOS_INLINE_FUNCTION SuperquadricShape<Real> shape_of(const SpeciesParams<Real>& s) {
-  return {s.a, s.b, s.c, s.n1, s.n2};
-}
 
 // Effective radius from two curvature radii (either may be kFlatRadius; a negative one is concave).
 template <class Real>
@@ -216,43 +213,5 @@ struct SqSqPairEval {
     return out;
   }
 };
-
-// Wall contact of a superquadric as a WallTouch (point on the wall surface) and its R* (the capped
-// curvature radius at the contact, or with the "bounding" rule that of the bounding sphere, as for pairs).
-template <class Real>
-KOKKOS_INLINE_FUNCTION WallTouch<Real> superquadric_plane_touch(const SpeciesParams<Real>& s, const Vec3<Real>& x,
-                                                                const Quat<Real>& q, const PlaneWall<Real>& w, Real& r_eff,
-                                                                bool bounding_rule = false) {
-  WallTouch<Real> t;
-  const SqContactResult<Real> c = superquadric_plane_contact(shape_of(s), x, q, w.point, w.normal);
-  if (!c.contact) return t;
-  // c.point is midway between the particle's deepest point and the wall: the wall's surface lies
-  // half an overlap further along the normal (as sphere_plane's point does).
-  const Vec3<Real> on_wall = c.point + (Real(0.5) * c.overlap) * c.normal;
-  if (w.finite) {
-    const Vec3<Real> d = on_wall - w.point;
-    if (tabs(dot(d, w.u) + w.off_u) > w.half_u || tabs(dot(d, w.v) + w.off_v) > w.half_v) return t;
-  }
-  t.overlap = c.overlap;
-  t.normal = c.normal;
-  t.point = on_wall;
-  r_eff = bounding_rule ? s.radius : c.radius_a;
-  return t;
-}
-
-template <class Real>
-KOKKOS_INLINE_FUNCTION WallTouch<Real> superquadric_mantle_touch(const SpeciesParams<Real>& s, const Vec3<Real>& x,
-                                                                 const Quat<Real>& q, const DrumWall<Real>& d, Real& r_eff,
-                                                                 bool bounding_rule = false, const Real* centre_excess = nullptr) {
-  WallTouch<Real> t;
-  const SqContactResult<Real> c = superquadric_drum_contact(shape_of(s), x, q, d.center, d.axis, d.radius, 3, centre_excess);
-  if (!c.contact) return t;
-  t.overlap = c.overlap;
-  t.normal = c.normal;
-  t.point = c.point + (Real(0.5) * c.overlap) * c.normal;  // on the mantle (c.point is midway)
-  // The bounding rule against the concave mantle: the bounding sphere inside the cylinder.
-  r_eff = bounding_rule ? s.radius * d.radius / (d.radius - s.radius) : c.radius_a;
-  return t;
-}
 
 }  // namespace tumbler

@@ -29,7 +29,7 @@
 #pragma once
 
 #include "kernels/geometry/mesh_wall.hpp"
-#include "kernels/forces/superquadric_pair.hpp"
+#include "kernels/geometry/superquadric_wall.hpp"
 #include "shapes/superquadric.hpp"
 
 namespace tumbler {

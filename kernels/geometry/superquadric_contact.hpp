@@ -18,6 +18,7 @@
 // capped at kernels/physics/contact_radius.hpp's curvature_radius_cap (flat faces; exact for ellipsoids).
 #pragma once
 
+#include "kernels/physics/contact_params.hpp"
 #include "kernels/physics/contact_radius.hpp"
 #include "shapes/superquadric.hpp"
 
@@ -691,6 +692,12 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> ellipsoid_contact_perram_wertheim(
     out.radius_b = contact_curvature_radius(sb, mean_curvature_radius(sb, mul_transpose(mb, pb - d)));
   }
   return out;
+}
+
+// The shape of a species, for the contact solver.
+template <class Real>
+KOKKOS_INLINE_FUNCTION SuperquadricShape<Real> shape_of(const SpeciesParams<Real>& s) {
+  return {s.a, s.b, s.c, s.n1, s.n2};
 }
 
 }  // namespace tumbler

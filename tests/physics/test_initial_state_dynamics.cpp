@@ -13,6 +13,8 @@
 
 #include "backends.hpp"
 #include "io/scene_reader.hpp"
+#include "core/quat.hpp"
+#include "core/vec3.hpp"
 #include "kernels/engine/engine.hpp"
 
 namespace tumbler {

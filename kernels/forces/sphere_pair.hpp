@@ -1,72 +1,15 @@
-// The pair and wall contact evaluators: load a pair's data from Views, call the shape's contact
-// geometry and the Hertz–Mindlin model, return forces. Accumulation strategies live in
-// kernels/forces/force_accumulation.hpp; these functors know nothing of how sums are formed.
+// Sphere–sphere contact: the evaluator of a sphere–sphere list (load the pair's data from Views,
+// the analytic overlap, the Hertz–Mindlin model, return forces) and the shared contact_force that
+// every shape pair ends in. Accumulation lives in kernels/forces/accumulation.hpp; these functors
+// know nothing of how sums are formed.
 #pragma once
 
 #include "core/particles.hpp"
 #include "core/quat.hpp"
+#include "kernels/forces/pair_force.hpp"
 #include "kernels/physics/contact_params.hpp"
-#include "kernels/search/domain.hpp"
 #include "kernels/physics/hertz_mindlin.hpp"
-#include "kernels/geometry/walls.hpp"
-
-namespace tumbler {
-
-template <class Real>
-struct PairForce {
-  Vec3<Real> force_i;   // force on i (the partner gets −force_i)
-  Vec3<Real> torque_i;  // torque on i
-  Vec3<Real> torque_j;  // torque on j
-  Real overlap_ratio;   // overlap / smaller bounding radius (for the guard), 0 if apart
-  bool touching;
-  int newton_iterations = 0;  // superquadric narrow phase (0 for spheres)
-  int newton_flags = 0;       // bit 0: solved, bit 1: fallback ran, bit 2: unconverged (no force)
-};
-
-// Statistics of one force evaluation, reduced over pairs and walls.
-template <class Real>
-struct ContactStats {
-  int contacts = 0;
-  Real max_overlap_ratio = 0;
-  int worst_pair_first = -1;  // index of the particle with the largest overlap ratio
-  // Superquadric narrow phase: solves, Newton iterations, fallbacks, unconverged (no force).
-  long long newton[4] = {0, 0, 0, 0};
-  // Pairs that needed a slot of a full contact pool (contact_history.hpp): the run rebuilds with
-  // a larger pool at the next step.
-  int pool_overflow = 0;
-  KOKKOS_INLINE_FUNCTION void count(const PairForce<Real>& r) {
-    if (r.newton_flags & 1) { newton[0] += 1; newton[1] += r.newton_iterations; }
-    if (r.newton_flags & 2) newton[2] += 1;
-    if (r.newton_flags & 4) newton[3] += 1;
-  }
-  // One touching pair seen from particle i.
-  KOKKOS_INLINE_FUNCTION void add_contact(const PairForce<Real>& r, int i) {
-    contacts += 1;
-    if (r.overlap_ratio > max_overlap_ratio) { max_overlap_ratio = r.overlap_ratio; worst_pair_first = i; }
-  }
-  KOKKOS_INLINE_FUNCTION ContactStats& operator+=(const ContactStats& o) {
-    for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
-    contacts += o.contacts;
-    pool_overflow += o.pool_overflow;
-    if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
-    return *this;
-  }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile ContactStats& o) volatile {
-    for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
-    contacts += o.contacts;
-    pool_overflow += o.pool_overflow;
-    if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
-  }
-};
-
-}  // namespace tumbler
-
-namespace Kokkos {
-template <class Real>
-struct reduction_identity<tumbler::ContactStats<Real>> {
-  KOKKOS_FORCEINLINE_FUNCTION static tumbler::ContactStats<Real> sum() { return {}; }
-};
-}  // namespace Kokkos
+#include "kernels/search/domain.hpp"
 
 namespace tumbler {
 
@@ -198,27 +141,5 @@ struct SpherePairEval {
     return r;
   }
 };
-
-// Force of a wall on a particle from a WallTouch (any shape): Hertz–Mindlin with the wall's
-// material, R* = radius of the particle's curvature at the contact, m* = m. The wall moves with
-// velocity wall_velocity at the contact point and turns with wall_omega.
-template <class Real>
-KOKKOS_INLINE_FUNCTION PairForce<Real> wall_force(const WallTouch<Real>& t, const Vec3<Real>& xp, const Vec3<Real>& vp,
-                                                  const Vec3<Real>& wp, const Vec3<Real>& wall_velocity,
-                                                  const Vec3<Real>& wall_omega, Real r_eff, Real mass,
-                                                  const PairParams<Real>& p, Vec3<Real>& xi, Real dt, Real inertia) {
-  PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
-  if (t.overlap <= Real(0)) { xi = Vec3<Real>{}; return out; }
-  const Vec3<Real> contact = t.point + (Real(0.5) * t.overlap) * t.normal;
-  const Vec3<Real> arm = contact - xp;
-  const Vec3<Real> v_rel = vp + cross(wp, arm) - wall_velocity;
-  const HertzForce<Real> h = hertz_mindlin(p, t.overlap, r_eff, mass, t.normal, v_rel, xi, dt);
-  out.force_i = h.force;
-  out.torque_i = cross(arm, h.force);
-  // Rolling resistance acts on the rotation relative to the wall (a drum turns with ω_wall).
-  if (p.rolling_friction > Real(0)) out.torque_i += rolling_torque(p.rolling_friction, r_eff, h.normal_force, wp - wall_omega, inertia, dt);
-  out.touching = true;
-  return out;
-}
 
 }  // namespace tumbler

@@ -1,0 +1,64 @@
+// What a pair (or wall) evaluation returns, and the contact statistics reduced over a step.
+#pragma once
+
+#include <Kokkos_Core.hpp>
+
+#include "core/vec3.hpp"
+
+namespace tumbler {
+
+template <class Real>
+struct PairForce {
+  Vec3<Real> force_i;   // force on i (the partner gets −force_i)
+  Vec3<Real> torque_i;  // torque on i
+  Vec3<Real> torque_j;  // torque on j
+  Real overlap_ratio;   // overlap / smaller bounding radius (for the guard), 0 if apart
+  bool touching;
+  int newton_iterations = 0;  // superquadric narrow phase (0 for spheres)
+  int newton_flags = 0;       // bit 0: solved, bit 1: fallback ran, bit 2: unconverged (no force)
+};
+
+// Statistics of one force evaluation, reduced over pairs and walls.
+template <class Real>
+struct ContactStats {
+  int contacts = 0;
+  Real max_overlap_ratio = 0;
+  int worst_pair_first = -1;  // index of the particle with the largest overlap ratio
+  // Superquadric narrow phase: solves, Newton iterations, fallbacks, unconverged (no force).
+  long long newton[4] = {0, 0, 0, 0};
+  // Pairs that needed a slot of a full contact pool (contact_history.hpp): the run rebuilds with
+  // a larger pool at the next step.
+  int pool_overflow = 0;
+  KOKKOS_INLINE_FUNCTION void count(const PairForce<Real>& r) {
+    if (r.newton_flags & 1) { newton[0] += 1; newton[1] += r.newton_iterations; }
+    if (r.newton_flags & 2) newton[2] += 1;
+    if (r.newton_flags & 4) newton[3] += 1;
+  }
+  // One touching pair seen from particle i.
+  KOKKOS_INLINE_FUNCTION void add_contact(const PairForce<Real>& r, int i) {
+    contacts += 1;
+    if (r.overlap_ratio > max_overlap_ratio) { max_overlap_ratio = r.overlap_ratio; worst_pair_first = i; }
+  }
+  KOKKOS_INLINE_FUNCTION ContactStats& operator+=(const ContactStats& o) {
+    for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
+    contacts += o.contacts;
+    pool_overflow += o.pool_overflow;
+    if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
+    return *this;
+  }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile ContactStats& o) volatile {
+    for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
+    contacts += o.contacts;
+    pool_overflow += o.pool_overflow;
+    if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
+  }
+};
+
+}  // namespace tumbler
+
+namespace Kokkos {
+template <class Real>
+struct reduction_identity<tumbler::ContactStats<Real>> {
+  KOKKOS_FORCEINLINE_FUNCTION static tumbler::ContactStats<Real> sum() { return {}; }
+};
+}  // namespace Kokkos
