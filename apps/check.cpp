@@ -4,7 +4,7 @@
 #include <chrono>
 
 #include "apps/commands.hpp"
-#include "apps/scene_summary.hpp"
+#include "apps/driver/scene_summary.hpp"
 #include "io/initial_state.hpp"
 #include "io/scene_reader.hpp"
 #include "kernels/engine/engine.hpp"

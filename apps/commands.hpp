@@ -4,16 +4,11 @@
 #include <string>
 #include <vector>
 
+#include "apps/driver/run_driver.hpp"
+
 namespace tumbler::app {
 
-struct RunOptions {
-  std::string scene;
-  std::string out;
-  std::string backend;      // "" = fastest available
-  std::string resume;       // checkpoint path
-  bool quiet = false;       // no live progress line
-  double stop_after = -1;   // wall seconds; checkpoint and stop (testing, batch queues)
-};
+using driver::RunOptions;
 
 struct CompareOptions {
   std::string run_a, run_b;
@@ -34,8 +29,8 @@ int cmd_compare(const CompareOptions& o);
 // Exit codes.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitError = 1;      // bad input, I/O failure
-inline constexpr int kExitUnstable = 3;   // the guard stopped an unstable run
+inline constexpr int kExitUnstable = driver::kRunUnstable;  // the guard stopped an unstable run
 inline constexpr int kExitDiffer = 4;     // tumbler compare: a statistical check disagrees
-inline constexpr int kExitInterrupted = 130;
+inline constexpr int kExitInterrupted = driver::kRunInterrupted;
 
 }  // namespace tumbler::app

@@ -58,7 +58,8 @@ class Simulation {
     return s;
   }
 
-  double dt() const { return double(dt_); }
+  // The time step as the scene gives it (s), which counts steps; kernels use it as Real.
+  double dt() const { return dt_seconds_; }
   double time() const { return time_; }
   std::int64_t step_index() const { return step_; }
   double drum_angle() const { return drum_angle_; }
@@ -117,6 +118,7 @@ class Simulation {
   ModelTables tables_;
   DeviceTables<Real, Exec> dev_;
   SqContactOptions<Real> sq_options_;
+  double dt_seconds_;
   Real dt_;
   Vec3<Real> gravity_;
   // The particles and their wall springs (particle, 3 x wall slot; kernels/forces/wall_forces.hpp).

@@ -16,7 +16,8 @@ namespace tumbler {
 template <class Real, class Exec, bool HasSQ>
 Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   tables_ = build_model_tables(scene_);
-  dt_ = Real(scene_.simulation.dt);
+  dt_seconds_ = scene_.simulation.dt;
+  dt_ = Real(dt_seconds_);
   gravity_ = detail::to_vec<Real>(scene_.simulation.gravity);
   upload_species(scene_, tables_, HasSQ, dev_);
   search_.skin = scene_.numerics.skin >= 0 ? Real(scene_.numerics.skin) : Real(0.2 * dev_.min_bounding_radius);

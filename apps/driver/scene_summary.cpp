@@ -1,4 +1,4 @@
-#include "apps/scene_summary.hpp"
+#include "apps/driver/scene_summary.hpp"
 
 #include <algorithm>
 #include <cmath>

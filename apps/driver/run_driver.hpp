@@ -1,0 +1,116 @@
+// The run driver: one scene from its start (or a checkpoint) to its end time, around an Engine.
+// It owns the loop the engine does not: steps in chunks to the next event, trajectory frames,
+// periodic atomic checkpoints, the stability guard's last good state, clean stops on a signal or
+// a wall-time limit, the progress line, run.log and the closing summary. `tumbler run` parses its
+// options and calls it; tests and benchmarks drive scenes through it the same way.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include <fmt/core.h>
+
+#include "core/scene.hpp"
+#include "core/state.hpp"
+#include "kernels/engine/engine.hpp"
+
+namespace tumbler::io {
+class TrajectoryWriter;
+}
+
+namespace tumbler::driver {
+
+struct RunOptions {
+  std::string scene;
+  std::string out;
+  std::string backend;      // "" = fastest available
+  std::string resume;       // checkpoint path
+  bool quiet = false;       // no live progress line
+  double stop_after = -1;   // wall seconds; checkpoint and stop (testing, batch queues)
+};
+
+// Exit codes of a run.
+inline constexpr int kRunDone = 0;
+inline constexpr int kRunUnstable = 3;      // the guard stopped an unstable run
+inline constexpr int kRunInterrupted = 130; // SIGINT or --stop-after (SIGTERM: 143)
+
+// SIGINT and SIGTERM from here on only ask the running driver to stop (it writes a checkpoint).
+void install_stop_signals();
+
+// run.log, and stderr for what the user must see.
+class RunLog {
+ public:
+  void open(const std::string& path, bool append) { f_.open(path, append ? std::ios::app : std::ios::trunc); }
+  template <class... A>
+  void say(bool to_stderr, fmt::format_string<A...> f, A&&... a) {
+    const std::string s = fmt::format(f, std::forward<A>(a)...);
+    if (to_stderr) fmt::print(stderr, "{}\n", s);
+    if (f_) { f_ << s << '\n'; f_.flush(); }
+  }
+
+ private:
+  std::ofstream f_;
+};
+
+class RunDriver {
+ public:
+  // Loads the scene, checks a resume against it, makes the engine and sets it up or restores it;
+  // throws tumbler::Error (nothing is written before the set-up succeeds).
+  explicit RunDriver(const RunOptions& o);
+  ~RunDriver();
+  // The run to its end time (or a stop); returns the exit code (kRunDone, kRunUnstable, 130, 143).
+  int run();
+  const Engine& engine() const { return *engine_; }
+  const std::string& out_dir() const { return out_; }
+
+ private:
+  struct Spent {
+    int count = 0;
+    double seconds = 0;
+  };
+  using clock = std::chrono::steady_clock;
+  template <class F>
+  void timed(Spent& s, F&& f) {
+    const auto a = clock::now();
+    f();
+    s.seconds += std::chrono::duration<double>(clock::now() - a).count();
+    ++s.count;
+  }
+
+  void load_resume();
+  void open_outputs();
+  RunState current_state() const;
+  void save(const char* why);
+  void keep_last_good(RunState&& st);
+  void report_short_batch();
+  std::int64_t next_chunk() const;
+  void write_frame_if_due();
+  bool checkpoint_if_due(clock::time_point now);
+  int stop(bool ckpt_written, bool by_wall_time);
+  void progress(clock::time_point now);
+  void write_last_frame();
+  void summary();
+  void report_unstable(const GuardReport& g);
+
+  RunOptions o_;
+  Scene scene_;
+  std::string out_, traj_path_, ckpt_path_, last_good_path_;
+  RunState resumed_;
+  std::unique_ptr<Engine> engine_;
+  std::unique_ptr<io::TrajectoryWriter> writer_;
+  RunLog log_;
+  double dt_ = 0, end_time_ = 0, frame_every_ = 0, ckpt_every_ = 0, next_frame_ = 0, next_ckpt_ = 0;
+  std::int64_t total_steps_ = 0, last_frame_step_ = -1, last_good_step_ = 0, short_batches_ = 0, step0_ = 0;
+  RunState last_good_;
+  Spent frames_spent_, ckpt_spent_, snap_spent_;
+  clock::time_point t0_, last_ckpt_wall_, last_progress_;
+  double particle_steps_ = 0;
+  int threads_ = 1;
+  bool tty_ = false;
+};
+
+}  // namespace tumbler::driver
