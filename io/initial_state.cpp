@@ -17,6 +17,7 @@
 #include "core/error.hpp"
 #include "io/trajectory_reader.hpp"
 #include "kernels/geometry/superquadric_contact.hpp"
+#include "kernels/geometry/superquadric_wall.hpp"
 
 namespace tumbler::io {
 namespace {

@@ -22,7 +22,7 @@ struct SpeciesParams {
   Real turn_reach = 0;
 };
 
-// Hertz–Mindlin coefficients of one material pair (DESIGN.md): 1/Y* = (1−ν₁²)/Y₁ + (1−ν₂²)/Y₂,
+// Hertz–Mindlin coefficients of one material pair (docs/physics.md): 1/Y* = (1−ν₁²)/Y₁ + (1−ν₂²)/Y₂,
 // 1/G* = 2(2−ν₁)(1+ν₁)/Y₁ + 2(2−ν₂)(1+ν₂)/Y₂, β from the restitution.
 template <class Real>
 struct PairParams {

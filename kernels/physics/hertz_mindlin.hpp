@@ -1,4 +1,4 @@
-// Hertz–Mindlin contact with tangential history, the LIGGGHTS form (DESIGN.md):
+// Hertz–Mindlin contact with tangential history, the LIGGGHTS form (docs/physics.md):
 //   k_n = 4/3 Y* sqrt(R* δ), γ_n = −2 sqrt(5/6) β sqrt(S_n m*), S_n = 2 Y* sqrt(R* δ)
 //   k_t = 8 G* sqrt(R* δ),   γ_t = −2 sqrt(5/6) β sqrt(S_t m*), S_t = k_t
 //   F_n = (k_n δ − γ_n v_n) n,  F_t = −k_t ξ − γ_t v_t, |F_t| ≤ μ|F_n| by truncating ξ.

@@ -1,4 +1,4 @@
-// Restitution of the Hertz spring with the LIGGGHTS damping γ_n ∝ β δ^{1/4} (DESIGN.md).
+// Restitution of the Hertz spring with the LIGGGHTS damping γ_n ∝ β δ^{1/4} (docs/physics.md).
 // With u = δ/L, s = t/T scaled so that the elastic term has unit coefficient, the impact obeys
 //   u'' = −u^{3/2} − √5 |β| u^{1/4} u',  u(0) = 0, u'(0) = 1,
 // independent of velocity, stiffness and mass: the restitution is a function of β alone.

@@ -18,7 +18,7 @@ KOKKOS_INLINE_FUNCTION Vec3<Real> world_to_body_inertia_apply(const Quat<Real>& 
 namespace detail {
 // Free rotation about body axis k by angle phi: q ← q ⊗ exp(phi e_k / 2), L_b ← R_k(phi)ᵀ L_b.
 template <class Real>
-KOKKOS_INLINE_FUNCTION void rotate_about_body_axis(int k, Real phi, Quat<Real>& q, Vec3<Real>& lb) {
+KOKKOS_FORCEINLINE_FUNCTION void rotate_about_body_axis(int k, Real phi, Quat<Real>& q, Vec3<Real>& lb) {
   const Real c = kmath::cos(phi), s = kmath::sin(phi);
   const Real ch = kmath::cos(Real(0.5) * phi), sh = kmath::sin(Real(0.5) * phi);
   Quat<Real> r{ch, 0, 0, 0};

@@ -10,10 +10,10 @@ namespace tumbler::detail {
 template <class Real>
 struct Sym3 {
   Real xx, yy, zz, xy, xz, yz;
-  KOKKOS_INLINE_FUNCTION constexpr Sym3() : xx(0), yy(0), zz(0), xy(0), xz(0), yz(0) {}
-  KOKKOS_INLINE_FUNCTION constexpr Sym3(Real xx_, Real yy_, Real zz_, Real xy_, Real xz_, Real yz_)
+  KOKKOS_FORCEINLINE_FUNCTION constexpr Sym3() : xx(0), yy(0), zz(0), xy(0), xz(0), yz(0) {}
+  KOKKOS_FORCEINLINE_FUNCTION constexpr Sym3(Real xx_, Real yy_, Real zz_, Real xy_, Real xz_, Real yz_)
       : xx(xx_), yy(yy_), zz(zz_), xy(xy_), xz(xz_), yz(yz_) {}
-  KOKKOS_INLINE_FUNCTION Real operator()(int i, int j) const {
+  KOKKOS_FORCEINLINE_FUNCTION Real operator()(int i, int j) const {
     if (i == j) return i == 0 ? xx : (i == 1 ? yy : zz);
     const int k = i + j;  // 1: xy, 2: xz, 3: yz
     return k == 1 ? xy : (k == 2 ? xz : yz);
@@ -21,21 +21,21 @@ struct Sym3 {
 };
 
 template <class R>
-KOKKOS_INLINE_FUNCTION Vec3<R> operator*(const Sym3<R>& m, const Vec3<R>& v) {
+KOKKOS_FORCEINLINE_FUNCTION Vec3<R> operator*(const Sym3<R>& m, const Vec3<R>& v) {
   return {m.xx * v.x + m.xy * v.y + m.xz * v.z, m.xy * v.x + m.yy * v.y + m.yz * v.z,
           m.xz * v.x + m.yz * v.y + m.zz * v.z};
 }
 template <class R>
-KOKKOS_INLINE_FUNCTION Sym3<R> operator+(const Sym3<R>& a, const Sym3<R>& b) {
+KOKKOS_FORCEINLINE_FUNCTION Sym3<R> operator+(const Sym3<R>& a, const Sym3<R>& b) {
   return {a.xx + b.xx, a.yy + b.yy, a.zz + b.zz, a.xy + b.xy, a.xz + b.xz, a.yz + b.yz};
 }
 template <class R>
-KOKKOS_INLINE_FUNCTION Sym3<R> operator*(R s, const Sym3<R>& a) {
+KOKKOS_FORCEINLINE_FUNCTION Sym3<R> operator*(R s, const Sym3<R>& a) {
   return {s * a.xx, s * a.yy, s * a.zz, s * a.xy, s * a.xz, s * a.yz};
 }
 // a + s * g g^T
 template <class R>
-KOKKOS_INLINE_FUNCTION Sym3<R> add_outer(const Sym3<R>& a, R s, const Vec3<R>& g) {
+KOKKOS_FORCEINLINE_FUNCTION Sym3<R> add_outer(const Sym3<R>& a, R s, const Vec3<R>& g) {
   return {a.xx + s * g.x * g.x, a.yy + s * g.y * g.y, a.zz + s * g.z * g.z,
           a.xy + s * g.x * g.y, a.xz + s * g.x * g.z, a.yz + s * g.y * g.z};
 }
@@ -48,28 +48,28 @@ struct Mat3 {
 
 // Matrix of v_world = rotate(q, v_body) for a unit quaternion.
 template <class R>
-KOKKOS_INLINE_FUNCTION Mat3<R> rotation_matrix(const Quat<R>& q) {
+KOKKOS_FORCEINLINE_FUNCTION Mat3<R> rotation_matrix(const Quat<R>& q) {
   const R w = q.w, x = q.x, y = q.y, z = q.z;
   return {{R(1) - R(2) * (y * y + z * z), R(2) * (x * y - w * z), R(2) * (x * z + w * y)},
           {R(2) * (x * y + w * z), R(1) - R(2) * (x * x + z * z), R(2) * (y * z - w * x)},
           {R(2) * (x * z - w * y), R(2) * (y * z + w * x), R(1) - R(2) * (x * x + y * y)}};
 }
 template <class R>
-KOKKOS_INLINE_FUNCTION Vec3<R> operator*(const Mat3<R>& m, const Vec3<R>& v) {
+KOKKOS_FORCEINLINE_FUNCTION Vec3<R> operator*(const Mat3<R>& m, const Vec3<R>& v) {
   return {dot(m.r0, v), dot(m.r1, v), dot(m.r2, v)};
 }
 // m^T v
 template <class R>
-KOKKOS_INLINE_FUNCTION Vec3<R> mul_transpose(const Mat3<R>& m, const Vec3<R>& v) {
+KOKKOS_FORCEINLINE_FUNCTION Vec3<R> mul_transpose(const Mat3<R>& m, const Vec3<R>& v) {
   return m.r0 * v.x + m.r1 * v.y + m.r2 * v.z;
 }
 template <class R>
-KOKKOS_INLINE_FUNCTION Vec3<R> column(const Mat3<R>& m, int j) {
+KOKKOS_FORCEINLINE_FUNCTION Vec3<R> column(const Mat3<R>& m, int j) {
   return {m.r0[j], m.r1[j], m.r2[j]};
 }
 // m h m^T (a Hessian taken from body to world coordinates).
 template <class R>
-KOKKOS_INLINE_FUNCTION Sym3<R> congruence(const Mat3<R>& m, const Sym3<R>& h) {
+KOKKOS_FORCEINLINE_FUNCTION Sym3<R> congruence(const Mat3<R>& m, const Sym3<R>& h) {
   const Vec3<R> a = h * m.r0, b = h * m.r1, c = h * m.r2;
   return {dot(m.r0, a), dot(m.r1, b), dot(m.r2, c), dot(m.r0, b), dot(m.r0, c), dot(m.r1, c)};
 }
@@ -77,7 +77,7 @@ KOKKOS_INLINE_FUNCTION Sym3<R> congruence(const Mat3<R>& m, const Sym3<R>& h) {
 // Solves the 4x4 system a x = b in place by Gaussian elimination with partial pivoting.
 // Returns false for a (numerically) singular matrix.
 template <class R>
-KOKKOS_INLINE_FUNCTION bool solve4(R a[4][4], R b[4]) {
+KOKKOS_FORCEINLINE_FUNCTION bool solve4(R a[4][4], R b[4]) {
   for (int k = 0; k < 4; ++k) {
     int p = k;
     R best = tabs(a[k][k]);
@@ -115,7 +115,7 @@ KOKKOS_INLINE_FUNCTION bool solve4(R a[4][4], R b[4]) {
 
 // Solves the symmetric positive definite 3x3 system m x = b (Cholesky). Returns false if m is not SPD.
 template <class R>
-KOKKOS_INLINE_FUNCTION bool solve_spd3(const Sym3<R>& m, const Vec3<R>& b, Vec3<R>& x) {
+KOKKOS_FORCEINLINE_FUNCTION bool solve_spd3(const Sym3<R>& m, const Vec3<R>& b, Vec3<R>& x) {
   if (!(m.xx > R(0))) return false;
   const R l00 = kmath::sqrt(m.xx);
   const R l10 = m.xy / l00, l20 = m.xz / l00;

@@ -1,5 +1,5 @@
 // The stateless Hertz–Mindlin force (kernels/physics/hertz_mindlin.hpp), rolling_torque() and the
-// effective moduli, against numbers worked out by hand from the DESIGN.md formulas:
+// effective moduli, against numbers worked out by hand from the docs/physics.md formulas:
 //   k_n = 4/3 Y* sqrt(R* δ),  S_n = 2 Y* sqrt(R* δ),  γ_n = −2 sqrt(5/6) β sqrt(S_n m*)
 //   k_t = 8 G* sqrt(R* δ),    γ_t = −2 sqrt(5/6) β sqrt(k_t m*)
 //   F_n = (k_n δ − γ_n v_n) n,  F_t = −k_t ξ − γ_t v_t, |F_t| ≤ μ|F_n| by truncating ξ.
@@ -37,7 +37,7 @@ struct HMCase {
   R normal_force;
 };
 
-// Host reference of the DESIGN.md formulas, in double.
+// Host reference of the docs/physics.md formulas, in double.
 struct Ref {
   V3 force, xi;
   double fn, kn, kt, gn, gt;

@@ -20,7 +20,7 @@
 namespace tumbler {
 namespace {
 
-// Independent check: integrate the dimensional impact m* δ'' = −k_n δ − γ_n δ' with the DESIGN.md
+// Independent check: integrate the dimensional impact m* δ'' = −k_n δ − γ_n δ' with the docs/physics.md
 // coefficients (not the scaled equation) by RK4 with 20000 steps per contact, for given
 // material, size and speed; returns (−δ'(end)/v, duration).
 struct Dimensional { double e, duration; };

@@ -18,7 +18,9 @@
 #include <vector>
 
 #include "backends.hpp"
+#include "kernels/geometry/ellipsoid_contact.hpp"
 #include "kernels/geometry/superquadric_contact.hpp"
+#include "kernels/geometry/superquadric_wall.hpp"
 
 namespace tumbler {
 namespace {
