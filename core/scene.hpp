@@ -138,6 +138,11 @@ struct NumericsSpec {
   DampingForm damping = DampingForm::Liggghts;
   double newton_tolerance = 1e-8;   // superquadric contact: normal and surface mismatch (relative)
   int newton_max_iterations = 16;
+  // Superquadric contact reuse: a touching pair carries its last solve to first order while it has
+  // moved by at most contact_reuse x its smaller semi-axis relative to its partner, for at most
+  // contact_reuse_steps steps (kernels/forces/superquadric_pair.hpp). 0: solve every step.
+  double contact_reuse = 0;
+  int contact_reuse_steps = 16;
   CurvatureRule curvature = CurvatureRule::Mean;
   bool sort_particles = true;       // reorder by cell at list rebuilds
   bool separation_cache = true;     // superquadric pairs found apart skip the narrow phase while provably apart

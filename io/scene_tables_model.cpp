@@ -211,7 +211,8 @@ void read_numerics(const Section& root, Scene& sc) {
   if (!t) return;
   Section s(root.ctx(), *t, "numerics",
             {"skin", "accumulation", "damping", "newton_tolerance", "newton_max_iterations", "curvature",
-             "sort_particles", "separation_cache", "guard", "guard_max_overlap", "guard_speed_factor", "guard_every"});
+             "sort_particles", "separation_cache", "contact_reuse", "contact_reuse_steps", "guard", "guard_max_overlap",
+             "guard_speed_factor", "guard_every"});
   NumericsSpec& n = sc.numerics;
   n.skin = s.real("skin", n.skin, ge(0), "m");
   n.accumulation =
@@ -222,6 +223,8 @@ void read_numerics(const Section& root, Scene& sc) {
   n.curvature = CurvatureRule(s.choice("curvature", int(n.curvature), {"mean", "gaussian", "bounding"}));
   n.sort_particles = s.boolean("sort_particles", n.sort_particles);
   n.separation_cache = s.boolean("separation_cache", n.separation_cache);
+  n.contact_reuse = s.real("contact_reuse", n.contact_reuse, closed(0, 0.1), "relative motion since the last solve, in smaller semi-axes");
+  n.contact_reuse_steps = int(s.integer("contact_reuse_steps", n.contact_reuse_steps, 1, 1000));
   n.guard = s.boolean("guard", n.guard);
   n.guard_max_overlap =
       s.real("guard_max_overlap", n.guard_max_overlap, open_closed(0, 1), "fraction of the smaller radius");

@@ -10,6 +10,9 @@ if(TUMBLER_SUPERQUADRICS)
   # One superquadric solve alone: cost (time, or callgrind instruction counts) and accuracy per shortcut.
   add_executable(bench_sq_solve bench_sq_solve.cpp)
   target_link_libraries(bench_sq_solve PRIVATE tumbler_kernels tumbler_warnings)
+  # The error of superquadric contact reuse against solving every step, on a settled bed.
+  add_executable(bench_contact_reuse bench_contact_reuse.cpp)
+  target_link_libraries(bench_contact_reuse PRIVATE tumbler_kernels tumbler_io tumbler_warnings)
 endif()
 
 find_package(benchmark QUIET)

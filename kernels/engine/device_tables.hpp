@@ -121,6 +121,8 @@ template <class Real>
 SqContactOptions<Real> solver_options(const Scene& scene, const ModelTables& tables) {
   SqContactOptions<Real> o;
   o.max_iterations = scene.numerics.newton_max_iterations;
+  o.reuse_bound = Real(scene.numerics.contact_reuse);
+  o.reuse_max_steps = scene.numerics.contact_reuse_steps;
   o.tolerance = Real(sizeof(Real) == 8 ? scene.numerics.newton_tolerance : std::max(scene.numerics.newton_tolerance, 2e-5));
   if (scene.numerics.curvature == CurvatureRule::Gaussian)
     throw Error(scene.source_path + " [numerics].curvature", "the 'gaussian' rule is not available in this version",

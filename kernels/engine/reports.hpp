@@ -73,6 +73,8 @@ struct StepReport {
   std::int64_t inserted = 0, to_insert = 0, short_batches = 0;
   // Superquadric narrow phase, summed over the run (0 in sphere-only scenes).
   std::int64_t newton_solves = 0, newton_iterations = 0, newton_fallbacks = 0, newton_unconverged = 0;
+  // Touching superquadric pairs that carried their last solve instead of solving ([numerics] contact_reuse).
+  std::int64_t contact_reuses = 0;
 };
 
 struct EnergyReport {

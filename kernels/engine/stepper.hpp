@@ -139,7 +139,7 @@ class Simulation {
   StepReport report_;
   // This step's worst particles (indices in the current order), for the guard.
   int worst_pair_index_ = -1, worst_wall_index_ = -1, fastest_index_ = -1, nonfinite_index_ = -1;
-  long long newton_totals_[4] = {0, 0, 0, 0};  // solves, iterations, fallbacks, unconverged
+  long long newton_totals_[5] = {0, 0, 0, 0, 0};  // solves, iterations, fallbacks, unconverged, carried
   std::int64_t fallbacks_before_ = 0;          // restored from a checkpoint
 };
 

@@ -15,7 +15,7 @@ struct PairForce {
   Real overlap_ratio;   // overlap / smaller bounding radius (for the guard), 0 if apart
   bool touching;
   int newton_iterations = 0;  // superquadric narrow phase (0 for spheres)
-  int newton_flags = 0;       // bit 0: solved, bit 1: fallback ran, bit 2: unconverged (no force)
+  int newton_flags = 0;       // bit 0: solved, bit 1: fallback ran, bit 2: unconverged (no force), bit 3: carried (no solve)
 };
 
 // Statistics of one force evaluation, reduced over pairs and walls.
@@ -24,8 +24,9 @@ struct ContactStats {
   int contacts = 0;
   Real max_overlap_ratio = 0;
   int worst_pair_first = -1;  // index of the particle with the largest overlap ratio
-  // Superquadric narrow phase: solves, Newton iterations, fallbacks, unconverged (no force).
-  long long newton[4] = {0, 0, 0, 0};
+  // Superquadric narrow phase: solves, Newton iterations, fallbacks, unconverged (no force), and
+  // touching pairs whose last solve was carried forward instead (contact reuse).
+  long long newton[5] = {0, 0, 0, 0, 0};
   // Pairs that needed a slot of a full contact pool (contact_history.hpp): the run rebuilds with
   // a larger pool at the next step.
   int pool_overflow = 0;
@@ -33,6 +34,7 @@ struct ContactStats {
     if (r.newton_flags & 1) { newton[0] += 1; newton[1] += r.newton_iterations; }
     if (r.newton_flags & 2) newton[2] += 1;
     if (r.newton_flags & 4) newton[3] += 1;
+    if (r.newton_flags & 8) newton[4] += 1;
   }
   // One touching pair seen from particle i.
   KOKKOS_INLINE_FUNCTION void add_contact(const PairForce<Real>& r, int i) {
@@ -40,14 +42,14 @@ struct ContactStats {
     if (r.overlap_ratio > max_overlap_ratio) { max_overlap_ratio = r.overlap_ratio; worst_pair_first = i; }
   }
   KOKKOS_INLINE_FUNCTION ContactStats& operator+=(const ContactStats& o) {
-    for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
+    for (int k = 0; k < 5; ++k) newton[k] += o.newton[k];
     contacts += o.contacts;
     pool_overflow += o.pool_overflow;
     if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
     return *this;
   }
   KOKKOS_INLINE_FUNCTION void operator+=(const volatile ContactStats& o) volatile {
-    for (int k = 0; k < 4; ++k) newton[k] += o.newton[k];
+    for (int k = 0; k < 5; ++k) newton[k] += o.newton[k];
     contacts += o.contacts;
     pool_overflow += o.pool_overflow;
     if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }

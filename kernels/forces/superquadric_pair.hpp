@@ -21,9 +21,12 @@
 
 namespace tumbler {
 
-// Checkpointed history of a superquadric pair: spring (3), warm start (7), gap bound (1).
-inline constexpr int kSqHistoryWidth = 11;
+// Checkpointed history of a superquadric pair: spring (3), warm start (7), gap bound (1), then the
+// last solve of a touching pair (17, contact reuse); the pool's columns in that order around the gap.
+inline constexpr int kSqHistoryWidth = 28;
 inline constexpr int kSqGapSlot = 10;
+// History column of pool column c.
+KOKKOS_INLINE_FUNCTION constexpr int sq_history_column(int c) { return c < kSqGapSlot ? c : c + 1; }
 
 
 
@@ -114,12 +117,31 @@ struct SphereSqPairEval {
 };
 
 // Superquadric–superquadric list. Per entry: the separation-cache gap bound (kernels comment at
-// the top). In the compact pool (a slot per active pair): the spring (3) and the warm start (7).
+// the top). In the compact pool (a slot per active pair): the spring (3), the warm start (7) and
+// the last solve of a touching pair as its owner's body frame saw it (17, contact reuse below).
 // A pair takes a slot when its narrow phase runs and keeps it while it is touching or close
 // (gap below kNearGap of the two smallest semi-axes); a pair that moves apart returns to the
 // gap alone. A pair that finds the pool full runs cold and without a stored spring for this step,
 // is counted, and the run rebuilds with a larger pool.
-inline constexpr int kSqPoolWidth = 10;  // spring 3 + warm start 7
+inline constexpr int kSqPoolWidth = 27;  // spring 3 + warm start 7 + last solve 17
+inline constexpr int kSqReuse = 10;      // first pool column of the last solve
+
+// Contact reuse (temporal coherence). After a solve that finds the pair touching, the pool keeps
+// it in A's (the owner's) body frame: B's centre r0 and orientation q0 relative to A, the normal
+// n0 (B to A), the overlap d0, the contact midpoint m0 and the two curvature radii. While B has
+// moved little relative to A since then, the solve is carried to first order: B's displacement
+// dr = r - r0 and rotation phi (dq = q q0^-1 ~ (1, phi/2)) change the overlap by
+//     d = d0 + n0 . dr + n0 . (phi x b0),   b0 = m0 + d0/2 n0 - r0  (B's contact point from its centre),
+// the envelope theorem for the support functions of two convex bodies (the contact points and
+// normal are stationary to first order), with n0, the radii and m0 + dr/2 kept. The error is
+// second order: |motion|^2 / (2 R*) in the overlap and |motion| / R* radians in the normal, for
+// motion = |dr| + |phi| R_B. A pair solves again once motion exceeds reuse_bound times the smaller
+// semi-axis, after reuse_max_steps carried steps, or when the carried overlap opens; a pair that
+// moves rigidly with its neighbour (a bed turning with the drum) is carried exactly.
+struct SqReuseSlots {
+  static constexpr int r0 = kSqReuse, q0 = kSqReuse + 3, n0 = kSqReuse + 7, d0 = kSqReuse + 10, m0 = kSqReuse + 11,
+                       radius_a = kSqReuse + 14, radius_b = kSqReuse + 15, steps = kSqReuse + 16;
+};
 inline constexpr double kNearGap = 0.05;
 
 template <class Real, class Exec>
@@ -163,13 +185,24 @@ struct SqSqPairEval {
       gap(k, 0) = left > Real(0) ? left : Real(0);
       if (left > Real(0)) return out;  // still apart: no solve
     }
+    const Quat<Real> qa = load4<Real>(q, i), qb = load4<Real>(q, j);
+    const Real smaller = tmin(tmin(tmin(si.a, si.b), si.c), tmin(tmin(sj.a, sj.b), sj.c));
+    if (s >= 0 && opt.reuse_bound > Real(0)) {
+      SqContactResult<Real> carried;
+      if (carry(s, qa, qb, rel, sj.radius, smaller, carried)) {
+        Vec3<Real> spring{pool(s, 0), pool(s, 1), pool(s, 2)};
+        out = superquadric_pair_force(sphere, si, sj, carried, o, rel, j, spring, bounding_rule, 8, 0, st);
+        pool(s, 0) = spring.x; pool(s, 1) = spring.y; pool(s, 2) = spring.z;
+        return out;
+      }
+    }
     SqWarmStart<Real> w;
     if (s >= 0) {
       w.point_a = Vec3<Real>{pool(s, 3), pool(s, 4), pool(s, 5)};
       w.point_b = Vec3<Real>{pool(s, 6), pool(s, 7), pool(s, 8)};
       w.lambda = pool(s, 9);
     }
-    const SqContactResult<Real> c = superquadric_contact(shape_of(si), Vec3<Real>{}, load4<Real>(q, i), shape_of(sj), rel, load4<Real>(q, j), opt, w);
+    const SqContactResult<Real> c = superquadric_contact(shape_of(si), Vec3<Real>{}, qa, shape_of(sj), rel, qb, opt, w);
     out.newton_iterations = c.iterations;
     out.newton_flags = (c.iterations > 0 ? 1 : 0) | (c.fallback ? 2 : 0);
     const Real rin = tmin(tmin(si.a, si.b), si.c) + tmin(tmin(sj.a, sj.b), sj.c);
@@ -202,15 +235,62 @@ struct SqSqPairEval {
       return out;
     }
     if (!touching) {
-      if (s >= 0) pool(s, 0) = pool(s, 1) = pool(s, 2) = Real(0);
+      if (s >= 0) pool(s, 0) = pool(s, 1) = pool(s, 2) = pool(s, SqReuseSlots::steps) = Real(0);
       st.count(out);
       return out;
     }
     const int flags = out.newton_flags, iters = out.newton_iterations;
     Vec3<Real> spring = s >= 0 ? Vec3<Real>{pool(s, 0), pool(s, 1), pool(s, 2)} : Vec3<Real>{};
     out = superquadric_pair_force(sphere, si, sj, c, o, rel, j, spring, bounding_rule, flags, iters, st);
-    if (s >= 0) { pool(s, 0) = spring.x; pool(s, 1) = spring.y; pool(s, 2) = spring.z; }
+    if (s >= 0) {
+      pool(s, 0) = spring.x; pool(s, 1) = spring.y; pool(s, 2) = spring.z;
+      if (opt.reuse_bound > Real(0)) keep_solve(s, qa, qb, rel, c);
+    }
     return out;
+  }
+
+  // The solve of a touching pair, in A's body frame, for carry().
+  KOKKOS_INLINE_FUNCTION void keep_solve(int s, const Quat<Real>& qa, const Quat<Real>& qb, const Vec3<Real>& rel,
+                                         const SqContactResult<Real>& c) const {
+    using S = SqReuseSlots;
+    const Vec3<Real> r0 = rotate_inv(qa, rel), n0 = rotate_inv(qa, c.normal), m0 = rotate_inv(qa, c.point);
+    const Quat<Real> q0 = conj(qa) * qb;
+    for (int d = 0; d < 3; ++d) { pool(s, S::r0 + d) = r0[d]; pool(s, S::n0 + d) = n0[d]; pool(s, S::m0 + d) = m0[d]; }
+    pool(s, S::q0) = q0.w; pool(s, S::q0 + 1) = q0.x; pool(s, S::q0 + 2) = q0.y; pool(s, S::q0 + 3) = q0.z;
+    pool(s, S::d0) = c.overlap;
+    pool(s, S::radius_a) = c.radius_a;
+    pool(s, S::radius_b) = c.radius_b;
+    pool(s, S::steps) = Real(1);
+  }
+
+  // The last solve carried to this step (the header's first-order update), or false when the
+  // pair must solve: no kept solve, moved too far, carried too long, or the overlap opens.
+  KOKKOS_INLINE_FUNCTION bool carry(int s, const Quat<Real>& qa, const Quat<Real>& qb, const Vec3<Real>& rel, Real reach_b, Real smaller,
+                                    SqContactResult<Real>& c) const {
+    using S = SqReuseSlots;
+    const Real steps = pool(s, S::steps);
+    if (!(steps > Real(0)) || steps > Real(opt.reuse_max_steps)) return false;
+    const Vec3<Real> r0{pool(s, S::r0), pool(s, S::r0 + 1), pool(s, S::r0 + 2)};
+    const Vec3<Real> dr = rotate_inv(qa, rel) - r0;
+    const Quat<Real> q0{pool(s, S::q0), pool(s, S::q0 + 1), pool(s, S::q0 + 2), pool(s, S::q0 + 3)};
+    const Quat<Real> dq = (conj(qa) * qb) * conj(q0);
+    const Vec3<Real> phi = (dq.w < Real(0) ? Real(-2) : Real(2)) * dq.vec();
+    if (norm(dr) + norm(phi) * reach_b > opt.reuse_bound * smaller) return false;
+    const Vec3<Real> n0{pool(s, S::n0), pool(s, S::n0 + 1), pool(s, S::n0 + 2)};
+    const Vec3<Real> m0{pool(s, S::m0), pool(s, S::m0 + 1), pool(s, S::m0 + 2)};
+    const Real d0 = pool(s, S::d0);
+    const Vec3<Real> b0 = m0 + (Real(0.5) * d0) * n0 - r0;
+    const Real d = d0 + dot(n0, dr) + dot(n0, cross(phi, b0));
+    if (!(d > Real(0))) return false;
+    c.contact = true;
+    c.converged = true;
+    c.overlap = d;
+    c.normal = rotate(qa, n0);
+    c.point = rotate(qa, m0 + Real(0.5) * dr);
+    c.radius_a = pool(s, S::radius_a);
+    c.radius_b = pool(s, S::radius_b);
+    pool(s, S::steps) = steps + Real(1);
+    return true;
   }
 };
 

@@ -39,6 +39,12 @@ struct SqContactOptions {
   // Oriented-bounding-box separating-axis test before Newton (15 axes; cheap, rejects most
   // non-touching pairs whose bounding spheres overlap).
   bool use_obb = true;
+  // Contact reuse (kernels/forces/superquadric_pair.hpp): a touching pair whose pose relative to
+  // its owner has moved by at most reuse_bound x its smaller semi-axis since its last solve, and
+  // within reuse_max_steps steps of it, carries that solve forward to first order instead of
+  // solving again. 0: solve every step.
+  Real reuse_bound = 0;
+  int reuse_max_steps = 16;
 };
 
 // Previous step's solution, stored per pair by the caller: the midway point in A's body frame and

@@ -83,12 +83,13 @@ void Simulation<Real, Exec, HasSQ>::read_step_stats() {
   detail::KickStats<Real> ks;
   Kokkos::deep_copy(ks, kick_stats_);
   if (acc_.wants_full_list()) cs.contacts /= 2;  // each contact was seen from both sides
-  for (int k = 0; k < 4; ++k) newton_totals_[k] += cs.newton[k];
+  for (int k = 0; k < 5; ++k) newton_totals_[k] += cs.newton[k];
   if constexpr (HasSQ) {
     report_.newton_solves = newton_totals_[0];
     report_.newton_iterations = newton_totals_[1];
     report_.newton_fallbacks = fallbacks_before_ + newton_totals_[2];
     report_.newton_unconverged = newton_totals_[3];
+    report_.contact_reuses = newton_totals_[4];
     if (cs.pool_overflow > 0) {
       report_.pool_overflows += cs.pool_overflow;
       search_.pool_overflowed(cs.pool_overflow);

@@ -106,7 +106,7 @@ void Simulation<Real, Exec, HasSQ>::export_pair_history(const std::vector<std::i
         } else if constexpr (HasSQ) {
           const int sl = hslot(k);
           if (sl >= 0 && sl < int(hpool.extent(0)))
-            for (int c = 0; c < kSqPoolWidth; ++c) vals[c] = double(hpool(sl, c));
+            for (int c = 0; c < kSqPoolWidth; ++c) vals[std::size_t(sq_history_column(c))] = double(hpool(sl, c));
           vals[kSqGapSlot] = double(hg(k, 0));
         }
         detail::emit_history(out, ids[std::size_t(i)], ids[std::size_t(hl[ty].nb(k))], vals);
@@ -209,7 +209,10 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
           hg(k, 0) = value(it->second, kSqGapSlot);
           std::array<Real, kSqPoolWidth> a{};
           bool any = false;
-          for (int c = 0; c < kSqPoolWidth; ++c) { a[std::size_t(c)] = value(it->second, c); any = any || a[std::size_t(c)] != Real(0); }
+          for (int c = 0; c < kSqPoolWidth; ++c) {
+            a[std::size_t(c)] = value(it->second, sq_history_column(c));
+            any = any || a[std::size_t(c)] != Real(0);
+          }
           if (!any) continue;
           hslot(k) = int(live.size());
           live.push_back(a);
