@@ -40,7 +40,10 @@ class Simulation {
  public:
   using mem = typename Exec::memory_space;
   using PositionView = typename ParticleStore<Real, Exec>::PositionView;
-  static constexpr int kHistoryWidth = HasSQ ? kSqHistoryWidth : 3;
+  static constexpr int kHistoryWidth = HasSQ ? kSqHistoryWidth : 3;  // the widest a checkpoint may hold
+  // Reals per contact in this run's checkpoints: the spring; for superquadric pairs also the warm
+  // start and the gap bound, and with contact reuse the kept solve.
+  int history_width() const { return !HasSQ ? 3 : search_.pool.width + 1; }
   static constexpr int kTypes = ContactSearch<Real, Exec, HasSQ>::kTypes;
 
   explicit Simulation(const Scene& scene);

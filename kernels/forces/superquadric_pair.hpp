@@ -21,8 +21,9 @@
 
 namespace tumbler {
 
-// Checkpointed history of a superquadric pair: spring (3), warm start (7), gap bound (1), then the
-// last solve of a touching pair (17, contact reuse); the pool's columns in that order around the gap.
+// Checkpointed history of a superquadric pair: spring (3), warm start (7), gap bound (1), then, with
+// contact reuse, the last solve of a touching pair (17); the pool's columns in that order around
+// the gap. kSqHistoryWidth is the widest; a run without reuse writes 11.
 inline constexpr int kSqHistoryWidth = 28;
 inline constexpr int kSqGapSlot = 10;
 // History column of pool column c.
@@ -123,8 +124,8 @@ struct SphereSqPairEval {
 // (gap below kNearGap of the two smallest semi-axes); a pair that moves apart returns to the
 // gap alone. A pair that finds the pool full runs cold and without a stored spring for this step,
 // is counted, and the run rebuilds with a larger pool.
-inline constexpr int kSqPoolWidth = 27;  // spring 3 + warm start 7 + last solve 17
-inline constexpr int kSqReuse = 10;      // first pool column of the last solve
+inline constexpr int kSqPoolWidth = 27;  // spring 3 + warm start 7 + last solve 17 (contact reuse only)
+inline constexpr int kSqReuse = 10;      // first pool column of the last solve; the width without reuse
 
 // Contact reuse (temporal coherence). After a solve that finds the pair touching, the pool keeps
 // it in A's (the owner's) body frame: B's centre r0 and orientation q0 relative to A, the normal
@@ -151,7 +152,7 @@ struct SqSqPairEval {
   Kokkos::View<const Real* [4], mem> q;
   Kokkos::View<Real* [1], mem> gap;       // per entry
   Kokkos::View<int*, mem> slot;           // per entry
-  Kokkos::View<Real* [kSqPoolWidth], mem> pool;
+  Kokkos::View<Real**, mem> pool;         // per slot: kSqReuse reals, kSqPoolWidth with contact reuse
   Kokkos::View<int, mem> used;
   int capacity;
   SqContactOptions<Real> opt;
@@ -159,7 +160,7 @@ struct SqSqPairEval {
   bool separation_cache;
 
   KOKKOS_INLINE_FUNCTION void release(int k, int s) const {
-    for (int c = 0; c < kSqPoolWidth; ++c) pool(s, c) = Real(0);
+    for (int c = 0; c < int(pool.extent(1)); ++c) pool(s, c) = Real(0);
     slot(k) = -1;
   }
 
@@ -220,7 +221,7 @@ struct SqSqPairEval {
     }
     if (s < 0 && (c.iterations > 0 || c.converged || touching)) {
       s = acquire_slot(used, capacity);
-      if (s >= 0) { slot(k) = s; for (int m = 0; m < kSqPoolWidth; ++m) pool(s, m) = Real(0); }
+      if (s >= 0) { slot(k) = s; for (int m = 0; m < int(pool.extent(1)); ++m) pool(s, m) = Real(0); }
       else st.pool_overflow += 1;
     }
     if (s >= 0 && (c.iterations > 0 || c.converged)) {
@@ -235,7 +236,10 @@ struct SqSqPairEval {
       return out;
     }
     if (!touching) {
-      if (s >= 0) pool(s, 0) = pool(s, 1) = pool(s, 2) = pool(s, SqReuseSlots::steps) = Real(0);
+      if (s >= 0) {
+        pool(s, 0) = pool(s, 1) = pool(s, 2) = Real(0);
+        if (opt.reuse_bound > Real(0)) pool(s, SqReuseSlots::steps) = Real(0);
+      }
       st.count(out);
       return out;
     }

@@ -32,9 +32,10 @@ struct EntryState {
 template <class Real, int W, class Exec>
 struct ContactPool {
   using mem = typename Exec::memory_space;
-  static constexpr int width = W;
+  static constexpr int max_width = W;
+  int width = W;                         // reals per slot in use (at most W): the model's choice
   Kokkos::View<int*, mem> slot;          // per list entry: index into values, -1 = none
-  Kokkos::View<Real* [W], mem> values;   // per slot
+  Kokkos::View<Real**, mem> values;      // per slot: width reals
   Kokkos::View<int, mem> used;           // slots handed out since the rebuild (may exceed capacity: overflow)
   int capacity = 0;
 };
@@ -171,8 +172,9 @@ int carry_pool(const Kokkos::View<int*, typename Exec::memory_space>& match, int
   if (next.used.data() == nullptr) next.used = Kokkos::View<int, mem>("pool_used");
   // Every carried pair held a slot before, so prev_used bounds what is carried.
   const int cap = (prev_used < npairs ? prev_used : npairs) + room;
-  if (int(next.values.extent(0)) < cap)
-    next.values = Kokkos::View<Real* [W], mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "pool_values"), cap + cap / 4 + 16);
+  const int width = next.width;
+  if (int(next.values.extent(0)) < cap || int(next.values.extent(1)) != width)
+    next.values = Kokkos::View<Real**, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "pool_values"), cap + cap / 4 + 16, width);
   next.capacity = int(next.values.extent(0));
   Kokkos::deep_copy(Exec(), next.used, 0);
   auto ns = next.slot;
@@ -181,6 +183,7 @@ int carry_pool(const Kokkos::View<int*, typename Exec::memory_space>& match, int
   auto os = prev.slot;
   auto ov = prev.values;
   const bool have_old = os.extent(0) > 0 && ov.extent(0) > 0;
+  const int old_width = int(ov.extent(1)) < width ? int(ov.extent(1)) : width;
   const int capacity = next.capacity;
   int carried_touching = 0;
   Kokkos::parallel_reduce(
@@ -191,14 +194,14 @@ int carry_pool(const Kokkos::View<int*, typename Exec::memory_space>& match, int
         int s_new = -1;
         if (s_old >= 0) {
           bool any = false, live = false;
-          for (int w = 0; w < W; ++w) {
+          for (int w = 0; w < old_width; ++w) {
             any = any || ov(s_old, w) != Real(0);
             if (w < probe && ov(s_old, w) != Real(0)) live = true;
           }
           if (any) {
             s_new = acquire_slot(used, capacity);  // never full: capacity >= carried
             if (s_new >= 0) {
-              for (int w = 0; w < W; ++w) nv(s_new, w) = ov(s_old, w);
+              for (int w = 0; w < width; ++w) nv(s_new, w) = w < old_width ? ov(s_old, w) : Real(0);
               if (live) c += 1;
             }
           }

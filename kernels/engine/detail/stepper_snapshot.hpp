@@ -54,11 +54,12 @@ RunState Simulation<Real, Exec, HasSQ>::state() const {
       s.forces[3 * i + d] = double(f(i, d));
       s.torques[3 * i + d] = double(t(i, d));
     }
-  s.history.width = kHistoryWidth;
+  s.history.width = history_width();
   const std::vector<std::int64_t> ids(s.particles.id.data(), s.particles.id.data() + n);
   export_pair_history(ids, s.history);
   auto wh = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), wall_history_);
-  std::vector<double> vals(kHistoryWidth);
+  const std::size_t width = std::size_t(history_width());
+  std::vector<double> vals(width);
   for (std::size_t i = 0; i < n; ++i)
     for (int wl = 0; wl < dev_.nwalls; ++wl) {
       std::fill(vals.begin(), vals.end(), 0.0);
@@ -86,7 +87,7 @@ void Simulation<Real, Exec, HasSQ>::export_pair_history(const std::vector<std::i
     if (lists[ty].n > 0) hs[ty] = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.spring[ty].values);
   typename Kokkos::View<Real* [1], mem>::HostMirror hg;
   typename Kokkos::View<int*, mem>::HostMirror hslot;
-  typename Kokkos::View<Real* [kSqPoolWidth], mem>::HostMirror hpool;
+  typename Kokkos::View<Real**, mem>::HostMirror hpool;
   if constexpr (HasSQ) {
     if (lists[2].n > 0) {
       hg = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.gap.values);
@@ -94,7 +95,8 @@ void Simulation<Real, Exec, HasSQ>::export_pair_history(const std::vector<std::i
       hpool = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.pool.values);
     }
   }
-  std::vector<double> vals(kHistoryWidth);
+  const std::size_t width = std::size_t(history_width());
+  std::vector<double> vals(width);
   const int nl = lists[0].n;
   for (int i = 0; i < nl; ++i)
     for (int ty = 0; ty < kTypes; ++ty) {
@@ -106,7 +108,7 @@ void Simulation<Real, Exec, HasSQ>::export_pair_history(const std::vector<std::i
         } else if constexpr (HasSQ) {
           const int sl = hslot(k);
           if (sl >= 0 && sl < int(hpool.extent(0)))
-            for (int c = 0; c < kSqPoolWidth; ++c) vals[std::size_t(sq_history_column(c))] = double(hpool(sl, c));
+            for (int c = 0; c < int(hpool.extent(1)); ++c) vals[std::size_t(sq_history_column(c))] = double(hpool(sl, c));
           vals[kSqGapSlot] = double(hg(k, 0));
         }
         detail::emit_history(out, ids[std::size_t(i)], ids[std::size_t(hl[ty].nb(k))], vals);
@@ -209,7 +211,7 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
           hg(k, 0) = value(it->second, kSqGapSlot);
           std::array<Real, kSqPoolWidth> a{};
           bool any = false;
-          for (int c = 0; c < kSqPoolWidth; ++c) {
+          for (int c = 0; c < pool.width; ++c) {
             a[std::size_t(c)] = value(it->second, sq_history_column(c));
             any = any || a[std::size_t(c)] != Real(0);
           }
@@ -218,12 +220,12 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
           live.push_back(a);
         }
       const int cap = int(live.size()) + l.pairs / 8 + 64 + search_.pool_boost;
-      pool.values = Kokkos::View<Real* [kSqPoolWidth], mem>("pool_values", std::size_t(cap + cap / 4 + 16));
+      pool.values = Kokkos::View<Real**, mem>("pool_values", std::size_t(cap + cap / 4 + 16), std::size_t(pool.width));
       pool.capacity = int(pool.values.extent(0));
       auto hp = Kokkos::create_mirror_view(pool.values);
       std::fill_n(hp.data(), hp.span(), Real(0));
       for (std::size_t m = 0; m < live.size(); ++m)
-        for (int c = 0; c < kSqPoolWidth; ++c) hp(m, c) = live[m][std::size_t(c)];
+        for (int c = 0; c < pool.width; ++c) hp(m, c) = live[m][std::size_t(c)];
       if (pool.used.data() == nullptr) pool.used = Kokkos::View<int, mem>("pool_used");
       Kokkos::deep_copy(pool.values, hp);
       Kokkos::deep_copy(gap.values, hg);
