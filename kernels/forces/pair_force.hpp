@@ -41,19 +41,16 @@ struct ContactStats {
     contacts += 1;
     if (r.overlap_ratio > max_overlap_ratio) { max_overlap_ratio = r.overlap_ratio; worst_pair_first = i; }
   }
-  KOKKOS_INLINE_FUNCTION ContactStats& operator+=(const ContactStats& o) {
-    for (int k = 0; k < 5; ++k) newton[k] += o.newton[k];
-    contacts += o.contacts;
-    pool_overflow += o.pool_overflow;
-    if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
-    return *this;
+  // One combine for both forms Kokkos reduces with (plain, and volatile in Kokkos 3.4).
+  template <class A, class B>
+  KOKKOS_INLINE_FUNCTION static void merge(A& a, const B& o) {
+    for (int k = 0; k < 5; ++k) a.newton[k] += o.newton[k];
+    a.contacts += o.contacts;
+    a.pool_overflow += o.pool_overflow;
+    if (o.max_overlap_ratio > a.max_overlap_ratio) { a.max_overlap_ratio = o.max_overlap_ratio; a.worst_pair_first = o.worst_pair_first; }
   }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile ContactStats& o) volatile {
-    for (int k = 0; k < 5; ++k) newton[k] += o.newton[k];
-    contacts += o.contacts;
-    pool_overflow += o.pool_overflow;
-    if (o.max_overlap_ratio > max_overlap_ratio) { max_overlap_ratio = o.max_overlap_ratio; worst_pair_first = o.worst_pair_first; }
-  }
+  KOKKOS_INLINE_FUNCTION ContactStats& operator+=(const ContactStats& o) { merge(*this, o); return *this; }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile ContactStats& o) volatile { merge(*this, o); }
 };
 
 }  // namespace tumbler

@@ -21,23 +21,18 @@ struct KickStats {
     wall_contacts += 1;
     if (ratio > wall_ratio) { wall_ratio = ratio; worst_wall = i; }
   }
-  KOKKOS_INLINE_FUNCTION KickStats& operator+=(const KickStats& o) {
-    wall_contacts += o.wall_contacts;
-    nonfinite += o.nonfinite;
-    if (o.first_nonfinite >= 0 && (first_nonfinite < 0 || o.first_nonfinite < first_nonfinite)) first_nonfinite = o.first_nonfinite;
-    if (o.speed2 > speed2) { speed2 = o.speed2; fastest = o.fastest; }
-    if (o.wall_ratio > wall_ratio) { wall_ratio = o.wall_ratio; worst_wall = o.worst_wall; }
-    if (o.disp2 > disp2) disp2 = o.disp2;
-    return *this;
+  // One combine for both forms Kokkos reduces with (plain, and volatile in Kokkos 3.4).
+  template <class A, class B>
+  KOKKOS_INLINE_FUNCTION static void merge(A& a, const B& o) {
+    a.wall_contacts += o.wall_contacts;
+    a.nonfinite += o.nonfinite;
+    if (o.first_nonfinite >= 0 && (a.first_nonfinite < 0 || o.first_nonfinite < a.first_nonfinite)) a.first_nonfinite = o.first_nonfinite;
+    if (o.speed2 > a.speed2) { a.speed2 = o.speed2; a.fastest = o.fastest; }
+    if (o.wall_ratio > a.wall_ratio) { a.wall_ratio = o.wall_ratio; a.worst_wall = o.worst_wall; }
+    if (o.disp2 > a.disp2) a.disp2 = o.disp2;
   }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile KickStats& o) volatile {
-    wall_contacts += o.wall_contacts;
-    nonfinite += o.nonfinite;
-    if (o.first_nonfinite >= 0 && (first_nonfinite < 0 || o.first_nonfinite < first_nonfinite)) first_nonfinite = o.first_nonfinite;
-    if (o.speed2 > speed2) { speed2 = o.speed2; fastest = o.fastest; }
-    if (o.wall_ratio > wall_ratio) { wall_ratio = o.wall_ratio; worst_wall = o.worst_wall; }
-    if (o.disp2 > disp2) disp2 = o.disp2;
-  }
+  KOKKOS_INLINE_FUNCTION KickStats& operator+=(const KickStats& o) { merge(*this, o); return *this; }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile KickStats& o) volatile { merge(*this, o); }
 };
 }  // namespace detail
 }  // namespace tumbler

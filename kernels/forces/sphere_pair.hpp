@@ -56,6 +56,20 @@ struct SphereContact {
     return Vec3<Real>(domain.separation(o.x, load3<Position>(x, j)));
   }
 
+  // A pair's species and offset, with the owner i at the origin: rel = x_j - x_i (minimum image),
+  // reach = the sum of the bounding radii.
+  struct Pair {
+    const SpeciesParams<Real>& si;
+    const SpeciesParams<Real>& sj;
+    Vec3<Real> rel;
+    Real reach;
+  };
+  KOKKOS_INLINE_FUNCTION Pair pair(const OwnerData<Real>& o, int i, int j) const {
+    const SpeciesParams<Real>& si = sp(species(i));
+    const SpeciesParams<Real>& sj = sp(species(j));
+    return {si, sj, -separation(o, j), si.radius + sj.radius};
+  }
+
   // Hertz–Mindlin force and torques of a contact with normal n (from j to i) and lever arms to
   // the contact point, for any pair of shapes; updates the spring xi.
   KOKKOS_INLINE_FUNCTION PairForce<Real> contact_force(const PairParams<Real>& p, Real overlap, Real r_eff, Real m_eff,

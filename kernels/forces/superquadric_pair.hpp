@@ -82,11 +82,10 @@ struct SphereSqPairEval {
   KOKKOS_INLINE_FUNCTION OwnerData<Real> row(int i) const { return sphere.owner(i); }
   KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(const OwnerData<Real>& o, int i, int j, int k, ContactStats<Real>& st) const {
     PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
-    const SpeciesParams<Real>& si = sphere.sp(sphere.species(i));
-    const SpeciesParams<Real>& sj = sphere.sp(sphere.species(j));
-    const Vec3<Real> rel = -sphere.separation(o, j);  // x_j - x_i; i sits at the origin
-    const Vec3<Real> xi{};
-    const Real reach = si.radius + sj.radius;
+    const auto p = sphere.pair(o, i, j);  // i sits at the origin
+    const SpeciesParams<Real>&si = p.si, &sj = p.sj;
+    const Vec3<Real> rel = p.rel, xi{};
+    const Real reach = p.reach;
     auto clear = [&]() {
       if (spring(k, 0) != Real(0) || spring(k, 1) != Real(0) || spring(k, 2) != Real(0)) spring(k, 0) = spring(k, 1) = spring(k, 2) = Real(0);
     };
@@ -167,10 +166,10 @@ struct SqSqPairEval {
   KOKKOS_INLINE_FUNCTION OwnerData<Real> row(int i) const { return sphere.owner(i); }
   KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(const OwnerData<Real>& o, int i, int j, int k, ContactStats<Real>& st) const {
     PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
-    const SpeciesParams<Real>& si = sphere.sp(sphere.species(i));
-    const SpeciesParams<Real>& sj = sphere.sp(sphere.species(j));
-    const Vec3<Real> rel = -sphere.separation(o, j);  // x_j - x_i; i sits at the origin
-    const Real reach = si.radius + sj.radius;
+    const auto p = sphere.pair(o, i, j);  // i sits at the origin
+    const SpeciesParams<Real>&si = p.si, &sj = p.sj;
+    const Vec3<Real> rel = p.rel;
+    const Real reach = p.reach;
     int s = slot(k);
     if (norm2(rel) >= reach * reach) {
       if (s >= 0) release(k, s);
