@@ -74,7 +74,8 @@ struct ParticleReorder {
     return scratch_id;
   }
 
- private:
+  // Public because nvcc rejects an extended (KOKKOS_LAMBDA) lambda whose enclosing member function
+  // is private or protected; a step of apply(), not part of the interface.
   void permute_rest(Store& p, Kokkos::View<Real**, mem>& wall_history, const Kokkos::View<int*, mem>& perm, int n) {
     detail::ensure_rows(scratch4, p.capacity, "perm4");
     detail::ensure_rows(scratch_species, p.capacity, "perms");
