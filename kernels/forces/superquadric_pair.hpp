@@ -176,15 +176,7 @@ struct SqSqPairEval {
       gap(k, 0) = Real(0);
       return out;
     }
-    const Real g = gap(k, 0);
-    if (g > Real(0)) {
-      const Vec3<Real> dv = o.v - load3<Real>(sphere.v, j);
-      const Real turn_i = si.turn_reach * norm(o.w);
-      const Real turn_j = sj.turn_reach * norm(load3<Real>(sphere.omega, j));
-      const Real left = g - Real(1.01) * sphere.dt * (norm(dv) + turn_i + turn_j);
-      gap(k, 0) = left > Real(0) ? left : Real(0);
-      if (left > Real(0)) return out;  // still apart: no solve
-    }
+    if (still_apart(o, j, k, si, sj)) return out;  // no solve
     const Quat<Real> qa = load4<Real>(q, i), qb = load4<Real>(q, j);
     const Real smaller = tmin(tmin(tmin(si.a, si.b), si.c), tmin(tmin(sj.a, sj.b), sj.c));
     if (s >= 0 && opt.reuse_bound > Real(0)) {
@@ -196,13 +188,7 @@ struct SqSqPairEval {
         return out;
       }
     }
-    SqWarmStart<Real> w;
-    if (s >= 0) {
-      w.point_a = Vec3<Real>{pool(s, 3), pool(s, 4), pool(s, 5)};
-      w.point_b = Vec3<Real>{pool(s, 6), pool(s, 7), pool(s, 8)};
-      w.lambda = pool(s, 9);
-    }
-    const SqContactResult<Real> c = superquadric_contact(shape_of(si), Vec3<Real>{}, qa, shape_of(sj), rel, qb, opt, w);
+    const SqContactResult<Real> c = superquadric_contact(shape_of(si), Vec3<Real>{}, qa, shape_of(sj), rel, qb, opt, warm_start(s));
     out.newton_iterations = c.iterations;
     out.newton_flags = (c.iterations > 0 ? 1 : 0) | (c.fallback ? 2 : 0);
     const Real rin = tmin(tmin(si.a, si.b), si.c) + tmin(tmin(sj.a, sj.b), sj.c);
@@ -223,11 +209,7 @@ struct SqSqPairEval {
       if (s >= 0) { slot(k) = s; for (int m = 0; m < int(pool.extent(1)); ++m) pool(s, m) = Real(0); }
       else st.pool_overflow += 1;
     }
-    if (s >= 0 && (c.iterations > 0 || c.converged)) {
-      pool(s, 3) = c.warm.point_a.x; pool(s, 4) = c.warm.point_a.y; pool(s, 5) = c.warm.point_a.z;
-      pool(s, 6) = c.warm.point_b.x; pool(s, 7) = c.warm.point_b.y; pool(s, 8) = c.warm.point_b.z;
-      pool(s, 9) = c.warm.lambda;
-    }
+    if (s >= 0 && (c.iterations > 0 || c.converged)) store_warm_start(s, c.warm);
     if (c.contact && !c.converged) {
       // The answer may be far off: apply no force this step, but count it (never silent).
       out.newton_flags |= 4;
@@ -250,6 +232,35 @@ struct SqSqPairEval {
       if (opt.reuse_bound > Real(0)) keep_solve(s, qa, qb, rel, c);
     }
     return out;
+  }
+
+  // The separation cache: a pair found apart keeps a lower bound on its gap, reduced each step by
+  // how far the surfaces may have approached (the header); true while it is still positive.
+  KOKKOS_INLINE_FUNCTION bool still_apart(const OwnerData<Real>& o, int j, int k, const SpeciesParams<Real>& si,
+                                          const SpeciesParams<Real>& sj) const {
+    const Real g = gap(k, 0);
+    if (!(g > Real(0))) return false;
+    const Vec3<Real> dv = o.v - load3<Real>(sphere.v, j);
+    const Real turn_i = si.turn_reach * norm(o.w);
+    const Real turn_j = sj.turn_reach * norm(load3<Real>(sphere.omega, j));
+    const Real left = g - Real(1.01) * sphere.dt * (norm(dv) + turn_i + turn_j);
+    gap(k, 0) = left > Real(0) ? left : Real(0);
+    return left > Real(0);
+  }
+
+  // The warm start in slot s (none without a slot), and the solve's for the next step.
+  KOKKOS_INLINE_FUNCTION SqWarmStart<Real> warm_start(int s) const {
+    SqWarmStart<Real> w;
+    if (s < 0) return w;
+    w.point_a = Vec3<Real>{pool(s, 3), pool(s, 4), pool(s, 5)};
+    w.point_b = Vec3<Real>{pool(s, 6), pool(s, 7), pool(s, 8)};
+    w.lambda = pool(s, 9);
+    return w;
+  }
+  KOKKOS_INLINE_FUNCTION void store_warm_start(int s, const SqWarmStart<Real>& w) const {
+    pool(s, 3) = w.point_a.x; pool(s, 4) = w.point_a.y; pool(s, 5) = w.point_a.z;
+    pool(s, 6) = w.point_b.x; pool(s, 7) = w.point_b.y; pool(s, 8) = w.point_b.z;
+    pool(s, 9) = w.lambda;
   }
 
   // The solve of a touching pair, in A's body frame, for carry().

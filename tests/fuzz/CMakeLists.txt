@@ -26,8 +26,17 @@ set(san_compile -fsanitize=fuzzer-no-link,${TUMBLER_FUZZ_SANITIZE} -fno-sanitize
 set(san_link -fsanitize=fuzzer,${TUMBLER_FUZZ_SANITIZE} -fno-sanitize-recover=undefined)
 
 # The io readers (only these sources: the writers and kernels are not fuzzed).
+# The scene reader is its TOML layer, its table readers and its checks, and reads [initial_state]
+# files and STL meshes.
 add_library(tumbler_fuzz_io STATIC
   ${TUMBLER_ROOT}/io/scene_reader.cpp
+  ${TUMBLER_ROOT}/io/toml_section.cpp
+  ${TUMBLER_ROOT}/io/scene_tables_model.cpp
+  ${TUMBLER_ROOT}/io/scene_tables_geometry.cpp
+  ${TUMBLER_ROOT}/io/scene_checks.cpp
+  ${TUMBLER_ROOT}/io/initial_state.cpp
+  ${TUMBLER_ROOT}/io/placed_mesh.cpp
+  ${TUMBLER_ROOT}/io/stl_mesh.cpp
   ${TUMBLER_ROOT}/io/trajectory_reader.cpp
   ${TUMBLER_ROOT}/io/checkpoint.cpp)
 target_include_directories(tumbler_fuzz_io PUBLIC ${TUMBLER_ROOT})
