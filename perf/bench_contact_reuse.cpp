@@ -3,7 +3,8 @@
 // same state, again and again (the solving run is reset to the carrying one's state before each
 // step), so the difference of their forces after the step is the error of carrying alone. Prints
 // one JSON object: the distribution of |F_carried - F_solved| per particle, in units of the
-// particle's weight m g and of its force |F_solved|, and the fraction of evaluations carried.
+// particle's weight m g and of its force |F_solved|, and the carried evaluations against the
+// Newton solves that iterated (a warm solve already within tolerance is not counted as a solve).
 //   bench_contact_reuse SCENE CKPT [--reuse B] [--steps N] [--every K]
 // SCENE: the scene of the settled checkpoint CKPT (tumbler run ... with a [checkpoint]); B: the
 // bound to measure (default 1e-4); N steps, a comparison every K of them.
@@ -76,7 +77,7 @@ int main(int argc, char** argv) {
     }
     const tumbler::StepReport& r = carrying->report();
     const double carried = double(r.contact_reuses) / std::max(1.0, double(r.contact_reuses + r.newton_solves));
-    std::printf("{\"reuse\": %g, \"steps\": %ld, \"samples\": %zu, \"carried_fraction\": %.4f, "
+    std::printf("{\"reuse\": %g, \"steps\": %ld, \"samples\": %zu, \"carried_per_carried_and_iterating_solves\": %.4f, "
                 "\"error_of_weight\": {\"median\": %.3e, \"p99\": %.3e, \"max\": %.3e}, "
                 "\"error_of_force\": {\"median\": %.3e, \"p99\": %.3e, \"max\": %.3e}}\n",
                 bound, steps, of_weight.size(), carried, quantile(of_weight, 0.5), quantile(of_weight, 0.99),

@@ -111,8 +111,8 @@ void RunDriver::summary() {
             r.newton_solves, r.newton_solves > 0 ? double(r.newton_iterations) / double(r.newton_solves) : 0.0, r.newton_fallbacks,
             r.newton_unconverged);
     if (r.contact_reuses > 0)
-      log_.say(true, "superquadric contact reuse: {} touching pairs carried their last solve instead of solving ({:.1f}% of narrow-phase evaluations)",
-               r.contact_reuses, 100.0 * double(r.contact_reuses) / double(r.contact_reuses + r.newton_solves));
+      log_.say(true, "superquadric contact reuse: {} touching-pair evaluations carried their last solve instead of solving",
+               r.contact_reuses);
   }
   {
     const auto pct = [&](const Spent& sp) { return 100.0 * sp.seconds / std::max(wall, 1e-9); };
