@@ -15,7 +15,7 @@ struct PairForce {
   Real overlap_ratio;   // overlap / smaller bounding radius (for the guard), 0 if apart
   bool touching;
   int newton_iterations = 0;  // superquadric narrow phase (0 for spheres)
-  int newton_flags = 0;       // bit 0: solved, bit 1: fallback ran, bit 2: unconverged (no force), bit 3: carried (no solve)
+  int newton_flags = 0;       // bit 0: the narrow-phase solve ran (iterated or converged; not a bounding-volume reject), bit 1: fallback ran, bit 2: unconverged (no force), bit 3: carried (no solve)
 };
 
 // Statistics of one force evaluation, reduced over pairs and walls.

@@ -100,7 +100,7 @@ struct SphereSqPairEval {
     }
     // Counted through the force kernel's reduction (no shared atomics in the hot loop).
     out.newton_iterations = c.iterations;
-    out.newton_flags = (c.iterations > 0 ? 1 : 0) | (c.fallback ? 2 : 0);
+    out.newton_flags = (c.iterations > 0 || c.converged ? 1 : 0) | (c.fallback ? 2 : 0);
     if (c.contact && !c.converged) {
       // The answer may be far off (a sphere centre inside the body): no force this step, counted.
       out.newton_flags |= 4;
@@ -190,7 +190,7 @@ struct SqSqPairEval {
     }
     const SqContactResult<Real> c = superquadric_contact(shape_of(si), Vec3<Real>{}, qa, shape_of(sj), rel, qb, opt, warm_start(s));
     out.newton_iterations = c.iterations;
-    out.newton_flags = (c.iterations > 0 ? 1 : 0) | (c.fallback ? 2 : 0);
+    out.newton_flags = (c.iterations > 0 || c.converged ? 1 : 0) | (c.fallback ? 2 : 0);
     const Real rin = tmin(tmin(si.a, si.b), si.c) + tmin(tmin(sj.a, sj.b), sj.c);
     Real t_low = Real(0);
     if (separation_cache && c.converged && !c.contact && c.scale > Real(1)) {

@@ -1,8 +1,8 @@
 // Narrow-phase contact of superquadric particles, as pure functions of plain values (host and device):
 // superquadric-superquadric (midway point, Newton-Raphson with warm start and a counted fallback),
-// sphere-superquadric. Against walls: kernels/geometry/superquadric_wall.hpp; an independent
-// ellipsoid-ellipsoid method (Perram-Wertheim) that checks the general solver:
-// kernels/geometry/ellipsoid_contact.hpp.
+// sphere-superquadric. Two ellipsoids take their own path to the same midway point, Perram and
+// Wertheim's one-dimensional maximisation (kernels/geometry/ellipsoid_pair.hpp), which this general
+// solver checks. Against walls: kernels/geometry/superquadric_wall.hpp.
 //
 // Formulation (docs/superquadric_contact.md): with G_A, G_B the gauges of the two bodies
 // (shapes/superquadric.hpp; degree-one homogeneous, G = 1 on the surface), the midway point x and
@@ -19,71 +19,15 @@
 // capped at kernels/physics/contact_radius.hpp's curvature_radius_cap (flat faces; exact for ellipsoids).
 #pragma once
 
+#include "kernels/geometry/contact_result.hpp"
+#include "kernels/geometry/ellipsoid_pair.hpp"
 #include "kernels/physics/contact_params.hpp"
 #include "kernels/physics/contact_radius.hpp"
 #include "shapes/superquadric.hpp"
 
 namespace tumbler {
 
-template <class Real>
-struct SqContactOptions {
-  // Newton stops when |grad G_A + lambda grad G_B| <= tolerance |grad G_A| (the normals of the
-  // two scaled surfaces agree to ~tolerance radians) and |G_A - G_B| <= tolerance (the scaled
-  // surfaces meet to ~tolerance x size); the surface points are found to the same tolerance.
-  Real tolerance = sizeof(Real) == 8 ? Real(1e-8) : Real(2e-5);
-  // Newton iterations of the first attempt (warm or cold start).
-  int max_iterations = 16;
-  // Iterations of the fallback (damped restart from the centre line), a separate fixed budget so
-  // that a small max_iterations still ends in a usable answer.
-  int fallback_iterations = 40;
-  // Oriented-bounding-box separating-axis test before Newton (15 axes; cheap, rejects most
-  // non-touching pairs whose bounding spheres overlap).
-  bool use_obb = true;
-  // Contact reuse (kernels/forces/superquadric_pair.hpp): a touching pair whose pose relative to
-  // its owner has moved by at most reuse_bound x its smaller semi-axis since its last solve, and
-  // within reuse_max_steps steps of it, carries that solve forward to first order instead of
-  // solving again. 0: solve every step.
-  Real reuse_bound = 0;
-  int reuse_max_steps = 16;
-};
-
-// Previous step's solution, stored per pair by the caller: the midway point in A's body frame and
-// the same point in B's body frame (each moves with its body; the next start is the average of the
-// two transported points, which follows the relative motion to first order), and the multiplier.
-// lambda <= 0 means "none" (cold start). 7 reals per pair.
-template <class Real>
-struct SqWarmStart {
-  Vec3<Real> point_a{};
-  Vec3<Real> point_b{};
-  Real lambda = Real(0);
-};
-
-template <class Real>
-struct SqContactResult {
-  bool contact = false;
-  Real overlap = Real(0);   // [m]; negative: gap along the normal (when the solver ran)
-  Vec3<Real> normal{};      // unit, from B to A
-  Vec3<Real> point{};       // contact point, world frame
-  Real radius_a = Real(0);  // curvature radius of A at its contact point (for Hertz R*)
-  Real radius_b = Real(0);  // same for B; kFlatRadius for a plane, -R for the inside of a drum
-  Real scale = Real(0);     // common scaling factor t at the midway point (t < 1: overlap)
-  int iterations = 0;       // Newton iterations, all attempts together
-  bool converged = false;   // met the tolerance
-  bool fallback = false;    // the first attempt failed and the fallback path ran (count it)
-  SqWarmStart<Real> warm{};  // store for the next step
-};
-
 namespace detail {
-
-template <class R>
-KOKKOS_INLINE_FUNCTION bool finite(R v) {
-  return (v - v) == R(0);  // false for NaN and +-inf
-}
-
-template <class R>
-KOKKOS_INLINE_FUNCTION R min_semi_axis(const SuperquadricShape<R>& s) {
-  return tmin(s.a, tmin(s.b, s.c));
-}
 
 // Separating-axis test of the two bounding boxes (Gottschalk et al. 1996; Ericson, RTCD 4.4.1):
 // box A axis-aligned at the origin, box B with axes = columns of mb and centre cb. True: separated.
@@ -129,9 +73,9 @@ struct SqShortcuts {
   // step is not predicted to converge (residual above sqrt(tolerance)/4; Newton then squares it),
   // rejected trials never; an accepted point without one gets it if it needs another step.
   bool lazy_hessian = true;
-  // Two ellipsoids (n1 = n2 = 2): both gauges as square roots of quadratic forms in A's frame
-  // (no rotation or pow per evaluation), surface points as roots of quadratics, mean curvature in
-  // closed form.
+  // Two ellipsoids (n1 = n2 = 2): Perram and Wertheim's one-dimensional solve
+  // (kernels/geometry/ellipsoid_pair.hpp) instead of the general 4x4 Newton; off, the general
+  // solver runs on them (the independent check of the tests).
   bool ellipsoid_closed_form = true;
   // Other shapes: a surface-point solve stops without its confirming evaluation once the
   // predicted residual of the last Newton step, curvature/2 step^2 (curvature along the line from
@@ -218,68 +162,6 @@ struct GeneralPairGeometry {
   }
   KOKKOS_INLINE_FUNCTION R radius_b(const Vec3<R>& p) const {
     return contact_curvature_radius(sb, mean_curvature_radius(sb, mul_transpose(mb, p - cb)));
-  }
-};
-
-// Ellipsoid (n1 = n2 = 2) as the quadratic form Q (x^T Q x = 1 on the surface), any frame:
-// G = sqrt(y^T Q y), grad G = Q y / G, hess G = (Q - grad G grad G^T) / G (y from the centre).
-template <class R>
-KOKKOS_FORCEINLINE_FUNCTION GaugeEval<R> quadric_gauge(const Sym3<R>& q, const Vec3<R>& y, bool want_hessian) {
-  const Vec3<R> qy = q * y;
-  GaugeEval<R> out;
-  out.G = kmath::sqrt(dot(y, qy));
-  const R inv = R(1) / out.G;
-  out.grad = inv * qy;
-  if (want_hessian) out.hess = inv * add_outer(q, R(-1), out.grad);
-  return out;
-}
-// Root of (y + s d)^T Q (y + s d) = 1 that 1D Newton from s = 0 reaches (the stable form of the
-// quadratic's root; 0 where the line leaves the body's centre side, as distance_to_surface).
-template <class R>
-KOKKOS_INLINE_FUNCTION R quadric_distance(const Sym3<R>& q, const Vec3<R>& y, const Vec3<R>& d) {
-  const Vec3<R> qd = q * d;
-  const R al = dot(d, qd), be = dot(y, qd), ga = dot(y, q * y) - R(1);
-  if (!(be > R(0))) return R(0);
-  return -ga / (be + kmath::sqrt(tmax(be * be - al * ga, R(0))));
-}
-// Mean curvature radius at a surface point y: H = (tr Q |Q y|^2 - (Q y)^T Q (Q y)) / (2 |Q y|^3).
-template <class R>
-KOKKOS_INLINE_FUNCTION R quadric_mean_radius(const Sym3<R>& q, const Vec3<R>& y) {
-  const Vec3<R> g = q * y;
-  const R g2 = norm2(g);
-  const R h = ((q.xx + q.yy + q.zz) * g2 - dot(g, q * g)) / (R(2) * g2 * kmath::sqrt(g2));
-  return mean_curvature_radius(PrincipalCurvatures<R>{h, h});
-}
-template <class R>
-struct EllipsoidPairGeometry {
-  SuperquadricShape<R> sa, sb;
-  Sym3<R> qa, qb;  // quadratic forms in A's frame
-  Vec3<R> cb;
-  KOKKOS_INLINE_FUNCTION EllipsoidPairGeometry(const SuperquadricShape<R>& a, const SuperquadricShape<R>& b,
-                                               const Mat3<R>& mb, const Vec3<R>& c)
-      : sa(a), sb(b),
-        qa(R(1) / (a.a * a.a), R(1) / (a.b * a.b), R(1) / (a.c * a.c), R(0), R(0), R(0)),
-        qb(congruence(mb, Sym3<R>(R(1) / (b.a * b.a), R(1) / (b.b * b.b), R(1) / (b.c * b.c), R(0), R(0), R(0)))),
-        cb(c) {}
-  KOKKOS_INLINE_FUNCTION PairGauges<R> operator()(const Vec3<R>& x, bool want_hessian) const {
-    return {quadric_gauge(qa, x, want_hessian), quadric_gauge(qb, x - cb, want_hessian)};
-  }
-  KOKKOS_INLINE_FUNCTION R gauge_a(const Vec3<R>& x) const { return kmath::sqrt(dot(x, qa * x)); }
-  KOKKOS_INLINE_FUNCTION R gauge_b(const Vec3<R>& x) const {
-    const Vec3<R> y = x - cb;
-    return kmath::sqrt(dot(y, qb * y));
-  }
-  KOKKOS_INLINE_FUNCTION R distance_a(const Vec3<R>& x, const Vec3<R>& dir, R, const GaugeEval<R>&) const {
-    return quadric_distance(qa, x, dir);
-  }
-  KOKKOS_INLINE_FUNCTION R distance_b(const Vec3<R>& x, const Vec3<R>& dir, R, const GaugeEval<R>&) const {
-    return quadric_distance(qb, x - cb, dir);
-  }
-  KOKKOS_INLINE_FUNCTION R radius_a(const Vec3<R>& p) const {
-    return contact_curvature_radius(sa, quadric_mean_radius(qa, p));
-  }
-  KOKKOS_INLINE_FUNCTION R radius_b(const Vec3<R>& p) const {
-    return contact_curvature_radius(sb, quadric_mean_radius(qb, p - cb));
   }
 };
 
@@ -451,8 +333,7 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact_with(
   }
   const bool ellipsoids = sa.n1 == Real(2) && sa.n2 == Real(2) && sb.n1 == Real(2) && sb.n2 == Real(2);
   if (shortcuts.ellipsoid_closed_form && ellipsoids) {
-    solve_superquadric_pair(EllipsoidPairGeometry<Real>(sa, sb, mb, cb), sa, sb, xa, qa, mb, cb, opt, warm, ra,
-                            shortcuts.lazy_hessian, out);
+    solve_ellipsoid_pair(sa, sb, xa, qa, mb, cb, opt, warm, out);
   } else {
     solve_superquadric_pair(GeneralPairGeometry<Real>{sa, sb, mb, cb, shortcuts.predicted_surface_stop,
                                                        shortcuts.reuse_midway_gauge}, sa, sb, xa,

@@ -113,23 +113,15 @@ KOKKOS_FORCEINLINE_FUNCTION bool solve4(R a[4][4], R b[4]) {
   return true;
 }
 
-// Solves the symmetric positive definite 3x3 system m x = b (Cholesky). Returns false if m is not SPD.
+// Inverse of a symmetric 3x3 matrix by its adjugate (one division); false if it is singular.
 template <class R>
-KOKKOS_FORCEINLINE_FUNCTION bool solve_spd3(const Sym3<R>& m, const Vec3<R>& b, Vec3<R>& x) {
-  if (!(m.xx > R(0))) return false;
-  const R l00 = kmath::sqrt(m.xx);
-  const R l10 = m.xy / l00, l20 = m.xz / l00;
-  const R d1 = m.yy - l10 * l10;
-  if (!(d1 > R(0))) return false;
-  const R l11 = kmath::sqrt(d1);
-  const R l21 = (m.yz - l20 * l10) / l11;
-  const R d2 = m.zz - l20 * l20 - l21 * l21;
-  if (!(d2 > R(0))) return false;
-  const R l22 = kmath::sqrt(d2);
-  const R y0 = b.x / l00, y1 = (b.y - l10 * y0) / l11, y2 = (b.z - l20 * y0 - l21 * y1) / l22;
-  x.z = y2 / l22;
-  x.y = (y1 - l21 * x.z) / l11;
-  x.x = (y0 - l10 * x.y - l20 * x.z) / l00;
+KOKKOS_FORCEINLINE_FUNCTION bool inverse_sym3(const Sym3<R>& m, Sym3<R>& inv) {
+  const R c00 = m.yy * m.zz - m.yz * m.yz, c11 = m.xx * m.zz - m.xz * m.xz, c22 = m.xx * m.yy - m.xy * m.xy;
+  const R c01 = m.xz * m.yz - m.xy * m.zz, c02 = m.xy * m.yz - m.xz * m.yy, c12 = m.xy * m.xz - m.xx * m.yz;
+  const R det = m.xx * c00 + m.xy * c01 + m.xz * c02;
+  if (!(det != R(0))) return false;
+  const R s = R(1) / det;
+  inv = Sym3<R>(s * c00, s * c11, s * c22, s * c01, s * c02, s * c12);
   return true;
 }
 

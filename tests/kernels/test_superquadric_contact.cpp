@@ -18,7 +18,6 @@
 #include <vector>
 
 #include "backends.hpp"
-#include "kernels/geometry/ellipsoid_contact.hpp"
 #include "kernels/geometry/superquadric_contact.hpp"
 #include "kernels/geometry/superquadric_wall.hpp"
 
@@ -210,7 +209,9 @@ struct SolverOut {
   int iterations;
 };
 
-enum class Method { General, PerramWertheim, General_NoObb };
+// General: superquadric_contact as the engine calls it (two ellipsoids take the Perram-Wertheim
+// path); GeneralNewton: the general 4x4 Newton on every pair, ellipsoids too (the independent check).
+enum class Method { General, GeneralNewton, General_NoObb };
 
 // Solves every pair on Exec in precision R; warm (optional) gives per-pair warm starts.
 template <class Exec, class R>
@@ -245,8 +246,10 @@ std::vector<SolverOut> solve_on_backend(const std::vector<PairSpec>& pairs, Meth
         w.point_b = {in(i, 27), in(i, 28), in(i, 29)};
         w.lambda = in(i, 30);
         SqContactResult<R> r;
-        if (method == Method::PerramWertheim) {
-          r = ellipsoid_contact_perram_wertheim(sa, xa, qa, sb, xb, qb);
+        if (method == Method::GeneralNewton) {
+          detail::SqShortcuts sc;
+          sc.ellipsoid_closed_form = false;
+          r = detail::superquadric_contact_with(sc, sa, xa, qa, sb, xb, qb, opt, w);
         } else {
           SqContactOptions<R> o = opt;
           if (method == Method::General_NoObb) o.use_obb = false;
@@ -387,39 +390,136 @@ TYPED_TEST(SuperquadricContact, AccuracyOnRandomPairs) {
   EXPECT_LE(fallbacks, 2);
 }
 
-TYPED_TEST(SuperquadricContact, EllipsoidsMatchPerramWertheim) {
+TYPED_TEST(SuperquadricContact, EllipsoidPathMatchesReferenceAndGeneralNewton) {
   using Exec = typename TypeParam::execution_space;
   using R = typename TypeParam::real_type;
+  // Two ellipsoids take the one-dimensional Perram-Wertheim path; the exact construction and the
+  // general 4x4 Newton (a different algorithm on the same midway definition) check it.
   std::mt19937 rng(99);
   std::uniform_real_distribution<double> u(-4, -1);
   std::vector<PairSpec> pairs;
-  for (int i = 0; i < 300; ++i) pairs.push_back(rounded<R>(make_pair(rng, std::pow(10.0, u(rng)), true, false).pair));
-  const auto gen = solve_on_backend<Exec, R>(pairs, Method::General, SqContactOptions<R>{});
-  const auto pw = solve_on_backend<Exec, R>(pairs, Method::PerramWertheim, SqContactOptions<R>{});
-  std::vector<double> e_ov, e_n, e_t;
+  std::vector<Reference> refs;
+  for (int i = 0; i < 300; ++i) {
+    const RefPairCase c = make_pair(rng, std::pow(10.0, u(rng)), true, false);
+    pairs.push_back(rounded<R>(c.pair));
+    refs.push_back(c.ref);
+  }
+  const auto pw = solve_on_backend<Exec, R>(pairs, Method::General, SqContactOptions<R>{});
+  const auto gen = solve_on_backend<Exec, R>(pairs, Method::GeneralNewton, SqContactOptions<R>{});
+  std::vector<double> e_ov, e_n, g_ov, g_n, g_t, iters;
+  int missed = 0, fallbacks = 0;
   for (size_t i = 0; i < pairs.size(); ++i) {
     const double ms = std::min(min_axis(pairs[i].sa), min_axis(pairs[i].sb));
     EXPECT_TRUE(pw[i].converged);
     EXPECT_TRUE(gen[i].converged);
-    // Contact must agree wherever the overlap exceeds the precision's error bound.
-    if (pw[i].overlap > (sizeof(R) == 8 ? 1e-7 : 1e-3) * ms) {
-      EXPECT_TRUE(gen[i].contact && pw[i].contact);
-    }
-    e_ov.push_back(std::abs(gen[i].overlap - pw[i].overlap) / ms);
-    e_n.push_back(angle(gen[i].normal, pw[i].normal));
-    e_t.push_back(std::abs(gen[i].t - pw[i].t));
+    if (!pw[i].contact && refs[i].overlap_mid > (sizeof(R) == 8 ? 1e-7 : 1e-3) * ms) ++missed;
+    fallbacks += pw[i].fallback;
+    iters.push_back(pw[i].iterations);
+    e_ov.push_back(std::abs(pw[i].overlap - refs[i].overlap_mid) / ms);
+    e_n.push_back(angle(pw[i].normal, refs[i].normal_mid));
+    g_ov.push_back(std::abs(gen[i].overlap - pw[i].overlap) / ms);
+    g_n.push_back(angle(gen[i].normal, pw[i].normal));
+    g_t.push_back(std::abs(gen[i].t - pw[i].t));
   }
-  std::cout << test::real_name<R>() << " ellipsoids, general vs Perram-Wertheim: overlap error / semi-axis median "
-            << median(e_ov) << " max " << maxof(e_ov) << "; normal [rad] median " << median(e_n) << " max "
-            << maxof(e_n) << "; |t - t_PW| max " << maxof(e_t) << "\n";
-  // Same quantity by two algorithms: agreement to the solver tolerance (double) or to the float
-  // rounding of the relative geometry (float), as in AccuracyOnRandomPairs. Measured maxima:
-  // overlap 3.3e-8 / 1.0e-4 of the semi-axis, normal 3.2e-9 / 7.6e-6 rad, |t - t_PW| 1.4e-9 /
-  // 2.2e-6 (double / float, Serial and OpenMP). Bounds 3-7x those.
-  const double tov = sizeof(R) == 8 ? 1e-7 : 5e-4, tn = sizeof(R) == 8 ? 2e-8 : 5e-5;
+  double mean_it = 0;
+  for (double v : iters) mean_it += v / iters.size();
+  std::cout << test::real_name<R>() << " ellipsoids on " << test::backend_name<Exec>()
+            << ", Perram-Wertheim path vs exact construction: overlap error / semi-axis median " << median(e_ov)
+            << " max " << maxof(e_ov) << "; normal [rad] median " << median(e_n) << " max " << maxof(e_n)
+            << "\n  vs general Newton: overlap " << maxof(g_ov) << ", normal " << maxof(g_n) << " rad, |t - t_N| "
+            << maxof(g_t) << "\n  iterations (cold start) mean " << mean_it << " max " << maxof(iters)
+            << ", fallbacks " << fallbacks << "\n";
+  EXPECT_EQ(missed, 0);
+  EXPECT_EQ(fallbacks, 0);
+  // Against the exact construction. Newton stops at |G_A - G_B| <= tolerance as the general
+  // solver does, but converges quadratically in one unknown, so it usually ends far below it, and
+  // the normal is exact by construction (antiparallel gradients for every multiplier). Measured
+  // maxima: overlap 2.3e-10 / 3.1e-5 of the semi-axis, normal 4.3e-9 / 2.4e-5 rad (double / float,
+  // float including the rounding of the centres); bounds 4-5x those.
+  const double tov = sizeof(R) == 8 ? 1e-9 : 1.5e-4, tn = sizeof(R) == 8 ? 2e-8 : 1e-4;
   EXPECT_LT(maxof(e_ov), tov);
   EXPECT_LT(maxof(e_n), tn);
-  EXPECT_LT(maxof(e_t), sizeof(R) == 8 ? 1e-8 : 1e-5);
+  // Two algorithms, one definition: the difference is the general solver's own error (its
+  // AccuracyOnRandomPairs bounds). Measured maxima: overlap 3.3e-8 / 1.0e-4, normal 4.3e-9 /
+  // 1.1e-5 rad, |t - t_N| 1.5e-9 / 3.6e-6; bounds 3-7x those.
+  EXPECT_LT(maxof(g_ov), sizeof(R) == 8 ? 1e-7 : 5e-4);
+  EXPECT_LT(maxof(g_n), sizeof(R) == 8 ? 2e-8 : 5e-5);
+  EXPECT_LT(maxof(g_t), sizeof(R) == 8 ? 1e-8 : 1e-5);
+  // Safeguarded Newton in the bracket [0, 1] from the centre-line guess: measured mean 2.5 / 1.8
+  // and max 5 / 4 iterations (the general solver: 5.5 and 11 on its set).
+  EXPECT_LE(maxof(iters), 6);
+  EXPECT_LT(mean_it, 3);
+}
+
+TYPED_TEST(SuperquadricContact, EllipsoidWarmStartAndSeparationBound) {
+  using Exec = typename TypeParam::execution_space;
+  using R = typename TypeParam::real_type;
+  // A step's motion (as WarmStartConvergesInTwoIterations): B moved by 0.5% of the smaller
+  // semi-axis, both turned by 1e-3 rad. Touching pairs converge again in at most one Newton step
+  // and match a cold start; a pair found apart is proven apart by one evaluation at its previous
+  // multiplier, with a lower bound on t below the converged t by second order only.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-4, -1), ug(-3, -1);
+  std::normal_distribution<double> g;
+  auto move = [&](PairSpec m) {
+    const double ms = std::min(min_axis(m.sa), min_axis(m.sb));
+    m.xb = m.xb + 5e-3 * ms * normalized(Vec3<double>{g(rng), g(rng), g(rng)});
+    m.qa = normalized(quat_from_rotvec(1e-3 * normalized(Vec3<double>{g(rng), g(rng), g(rng)})) * m.qa);
+    m.qb = normalized(quat_from_rotvec(1e-3 * normalized(Vec3<double>{g(rng), g(rng), g(rng)})) * m.qb);
+    return rounded<R>(m);
+  };
+  std::vector<PairSpec> touch, touch_moved, apart, apart_moved;
+  for (int i = 0; i < 200; ++i) {
+    touch.push_back(rounded<R>(make_pair(rng, std::pow(10.0, u(rng)), true, false).pair));
+    touch_moved.push_back(move(touch.back()));
+    apart.push_back(rounded<R>(make_pair(rng, -std::pow(10.0, ug(rng)), true, false).pair));
+    apart_moved.push_back(move(apart.back()));
+  }
+  const SqContactOptions<R> opt{};
+  const auto first = solve_on_backend<Exec, R>(touch, Method::General, opt);
+  const auto again = solve_on_backend<Exec, R>(touch_moved, Method::General, opt, &first);
+  const auto cold = solve_on_backend<Exec, R>(touch_moved, Method::General, opt);
+  const auto same = solve_on_backend<Exec, R>(touch, Method::General, opt, &first);
+  int worst = 0;
+  double mean = 0;
+  for (size_t i = 0; i < touch.size(); ++i) {
+    worst = std::max(worst, again[i].iterations);
+    mean += again[i].iterations / double(touch.size());
+    EXPECT_TRUE(again[i].converged);
+    EXPECT_FALSE(again[i].fallback);
+    EXPECT_NEAR(again[i].overlap, cold[i].overlap, (sizeof(R) == 8 ? 1e-7 : 1e-3) * min_axis(touch[i].sa));
+    EXPECT_EQ(same[i].iterations, 0);
+  }
+  const auto afirst = solve_on_backend<Exec, R>(apart, Method::General, opt);
+  const auto awarm = solve_on_backend<Exec, R>(apart_moved, Method::General, opt, &afirst);
+  const auto acold = solve_on_backend<Exec, R>(apart_moved, Method::General, opt);
+  double worst_low = 0, worst_over = 0;
+  int proven = 0;
+  int still_apart = 0;
+  for (size_t i = 0; i < apart.size(); ++i) {
+    EXPECT_TRUE(acold[i].converged);
+    EXPECT_EQ(awarm[i].contact, acold[i].contact);  // the move closes the smallest gaps
+    if (acold[i].contact) continue;
+    ++still_apart;
+    if (awarm[i].iterations == 0) {
+      ++proven;
+      // A lower bound: never above the converged t (beyond the solver tolerance), and close to it.
+      worst_over = std::max(worst_over, awarm[i].t - acold[i].t);
+      worst_low = std::max(worst_low, (acold[i].t - awarm[i].t) / (acold[i].t - 1));
+    }
+  }
+  std::cout << test::real_name<R>() << " ellipsoid warm start after a small move: touching: iterations mean " << mean
+            << " max " << worst << "; apart: " << proven << " of " << still_apart
+            << " proven by one evaluation, bound below t by at most " << worst_low << " of t - 1, above by "
+            << worst_over << "\n";
+  // Measured: touching pairs 1.45 / 0.87 iterations on average, at most 2 / 1 (double / float);
+  // apart pairs 188 of 188 / 182 of 188 proven by the one evaluation, the bound at most 0.19% /
+  // 0.45% of t - 1 below the converged t, and never above it beyond float rounding (3.6e-7).
+  EXPECT_LE(worst, 2);
+  EXPECT_LT(mean, 1.7);
+  EXPECT_GE(proven, still_apart * 9 / 10);
+  EXPECT_LE(worst_over, sizeof(R) == 8 ? 1e-9 : 1e-6);
+  EXPECT_LT(worst_low, 0.02);
 }
 
 TYPED_TEST(SuperquadricContact, WarmStartConvergesInTwoIterations) {

@@ -103,7 +103,7 @@ TYPED_TEST(SuperquadricPair, SeparationCacheNeverMissesAContact) {
               with_contacts_on, solves_on, solves_off);
   EXPECT_GT(with_contacts_on, 100);  // the cloud exercises contacts, not an empty box
   EXPECT_EQ(with_contacts_on, with_contacts_off);
-  // The cache skips pairs whose separation bound still holds: measured 7174 solves against 20206
+  // The cache skips pairs whose separation bound still holds: measured 7169 solves against 20217
   // (0.355) on Serial and OpenMP. Asserted below 0.45: a cache that stopped skipping a quarter
   // of what it skips now would fail.
   EXPECT_LT(double(solves_on), 0.45 * double(solves_off));
