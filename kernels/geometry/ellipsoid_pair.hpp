@@ -42,38 +42,44 @@ KOKKOS_INLINE_FUNCTION R diagonal_quadric_mean_radius(const Vec3<R>& ia, const V
   return mean_curvature_radius(PrincipalCurvatures<R>{h, h});
 }
 
-// F and its derivatives at one l.
+// F and its first derivative at one l; pw_second adds F'' (only for a Newton step).
 template <class R>
 struct PwEval {
-  Vec3<R> u, du;  // C^-1 r and its derivative in l (du only when asked)
-  R f = R(0);     // F(l)
+  Sym3<R> ci;              // C(l)^-1
+  Vec3<R> u, au, bu;       // C^-1 r, A^-1 u, B^-1 u
+  R a = R(0), b = R(0);    // u.A^-1 u, u.B^-1 u
+  R f = R(0);              // F(l)
   R ga = R(0), gb = R(0);  // G_A(x), G_B(x) at x = (1 - l) A^-1 u
-  R f1 = R(0), f2 = R(0);  // F'(l), F''(l) (f2 only with du)
+  R f1 = R(0);             // F'(l)
   bool ok = false;
 };
 template <class R>
-KOKKOS_FORCEINLINE_FUNCTION PwEval<R> pw_evaluate(const Vec3<R>& ainv, const Sym3<R>& binv, const Vec3<R>& r, R l,
-                                                  bool second) {
+KOKKOS_FORCEINLINE_FUNCTION PwEval<R> pw_evaluate(const Vec3<R>& ainv, const Sym3<R>& binv, const Vec3<R>& r, R l) {
   PwEval<R> e;
   const R m = R(1) - l;
   const Sym3<R> c(m * ainv.x + l * binv.xx, m * ainv.y + l * binv.yy, m * ainv.z + l * binv.zz, l * binv.xy,
                   l * binv.xz, l * binv.yz);
-  Sym3<R> ci;
-  if (!inverse_sym3(c, ci)) return e;
-  e.u = ci * r;
-  const Vec3<R> au = hadamard(ainv, e.u), bu = binv * e.u;
-  const R a = dot(e.u, au), b = dot(e.u, bu);
-  e.ga = m * kmath::sqrt(a);
-  e.gb = l * kmath::sqrt(b);
-  e.f = l * (m * a + l * b) * m;  // l (1 - l) r.u with r.u = u.C u
-  e.f1 = m * m * a - l * l * b;
-  if (second) {
-    e.du = -(ci * (bu - au));
-    const R da = R(2) * dot(au, e.du), db = R(2) * dot(bu, e.du);
-    e.f2 = R(-2) * (m * a + l * b) + m * m * da - l * l * db;
-  }
+  if (!inverse_sym3(c, e.ci)) return e;
+  e.u = e.ci * r;
+  e.au = hadamard(ainv, e.u);
+  e.bu = binv * e.u;
+  e.a = dot(e.u, e.au);
+  e.b = dot(e.u, e.bu);
+  e.ga = m * kmath::sqrt(e.a);
+  e.gb = l * kmath::sqrt(e.b);
+  e.f = l * (m * e.a + l * e.b) * m;  // l (1 - l) r.u with r.u = u.C u
+  e.f1 = m * e.a * m - l * l * e.b;
   e.ok = finite(e.f1) && finite(e.ga) && finite(e.gb);
   return e;
+}
+// F''(l) = -2 r.u + (1 - l)^2 a' - l^2 b', with u' = -C^-1 (B^-1 - A^-1) u, a' = 2 u'.A^-1 u,
+// b' = 2 u'.B^-1 u.
+template <class R>
+KOKKOS_FORCEINLINE_FUNCTION R pw_second(const PwEval<R>& e, R l) {
+  const R m = R(1) - l;
+  const Vec3<R> du = -(e.ci * (e.bu - e.au));
+  const R da = R(2) * dot(e.au, du), db = R(2) * dot(e.bu, du);
+  return R(-2) * (m * e.a + l * e.b) + m * m * da - l * l * db;
 }
 
 // The solve from the box test on (the caller has A at the origin of its frame, B's centre at cb and
@@ -102,7 +108,7 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
   const Real tol = opt.tolerance;
   const int budget = opt.max_iterations + opt.fallback_iterations;
   Real lo = Real(0), hi = Real(1);
-  PwEval<Real> e = pw_evaluate(ainv, binv, cb, l, true);
+  PwEval<Real> e = pw_evaluate(ainv, binv, cb, l);
   bool ok = false;
   for (int it = 0;; ++it) {
     if (!e.ok) break;
@@ -122,10 +128,11 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
     if (it >= opt.max_iterations) out.fallback = true;
     if (e.f1 > Real(0)) lo = l;
     else hi = l;
-    Real next = e.f2 < Real(0) ? l - e.f1 / e.f2 : Real(0.5) * (lo + hi);
+    const Real f2 = pw_second(e, l);
+    Real next = f2 < Real(0) ? l - e.f1 / f2 : Real(0.5) * (lo + hi);
     if (!(next > lo && next < hi)) next = Real(0.5) * (lo + hi);
     l = next;
-    e = pw_evaluate(ainv, binv, cb, l, true);
+    e = pw_evaluate(ainv, binv, cb, l);
     ++out.iterations;
   }
   if (!ok) out.fallback = true;  // the first budget did not end it (counted)

@@ -16,11 +16,28 @@ KOKKOS_INLINE_FUNCTION Vec3<Real> world_to_body_inertia_apply(const Quat<Real>& 
 }
 
 namespace detail {
+// sin and cos of a half angle x. A step's rotation is small (omega dt ~ 1e-3 rad), where the Taylor
+// polynomials to x^7 and x^8 are exact to rounding: for |x| < 0.03 the first neglected terms are
+// x^9/9! < 6e-20 and x^10/10! < 2e-22, far below half an ulp of sin x and cos x. Larger angles
+// take the library functions.
+template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION void half_angle_sincos(Real x, Real& s, Real& c) {
+  if (tabs(x) < Real(0.03)) {
+    const Real x2 = x * x;
+    s = x * (Real(1) - x2 / Real(6) * (Real(1) - x2 / Real(20) * (Real(1) - x2 / Real(42))));
+    c = Real(1) - x2 / Real(2) * (Real(1) - x2 / Real(12) * (Real(1) - x2 / Real(30) * (Real(1) - x2 / Real(56))));
+  } else {
+    s = kmath::sin(x);
+    c = kmath::cos(x);
+  }
+}
 // Free rotation about body axis k by angle phi: q ← q ⊗ exp(phi e_k / 2), L_b ← R_k(phi)ᵀ L_b.
+// One half-angle sine and cosine; the full angle's by the double-angle formulas.
 template <class Real>
 KOKKOS_FORCEINLINE_FUNCTION void rotate_about_body_axis(int k, Real phi, Quat<Real>& q, Vec3<Real>& lb) {
-  const Real c = kmath::cos(phi), s = kmath::sin(phi);
-  const Real ch = kmath::cos(Real(0.5) * phi), sh = kmath::sin(Real(0.5) * phi);
+  Real sh, ch;
+  half_angle_sincos(Real(0.5) * phi, sh, ch);
+  const Real c = Real(1) - Real(2) * sh * sh, s = Real(2) * sh * ch;
   Quat<Real> r{ch, 0, 0, 0};
   Vec3<Real> l = lb;
   if (k == 0) { r.x = sh; lb.y = c * l.y + s * l.z; lb.z = -s * l.y + c * l.z; }
