@@ -43,7 +43,7 @@ class Simulation {
   static constexpr int kHistoryWidth = HasSQ ? kSqHistoryWidth : 3;  // the widest a checkpoint may hold
   // Reals per contact in this run's checkpoints: the spring; for superquadric pairs also the warm
   // start and the gap bound, and with contact reuse the kept solve.
-  int history_width() const { return !HasSQ ? 3 : search_.pool.width + 1; }
+  int history_width() const { return !HasSQ ? 3 : search_.pool.width == kSqCompactWidth ? kSqGapSlot + 1 : search_.pool.width + 1; }
   static constexpr int kTypes = ContactSearch<Real, Exec, HasSQ>::kTypes;
 
   explicit Simulation(const Scene& scene);

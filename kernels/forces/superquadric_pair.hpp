@@ -21,13 +21,20 @@
 
 namespace tumbler {
 
-// Checkpointed history of a superquadric pair: spring (3), warm start (7), gap bound (1), then, with
-// contact reuse, the last solve of a touching pair (17); the pool's columns in that order around
-// the gap. kSqHistoryWidth is the widest; a run without reuse writes 11.
+// Checkpointed history of a superquadric pair: spring (3), warm start (7: the midway point in both
+// body frames, then the multiplier), gap bound (1), then, with contact reuse, the last solve of a
+// touching pair (17); the pool's columns in that order around the gap. kSqHistoryWidth is the
+// widest; a run without reuse writes 11. A scene whose superquadrics are all ellipsoids keeps the
+// compact pool: the spring and the multiplier (4 columns; the ellipsoid solve starts from the
+// multiplier alone), written to the same 11 history columns with the two points zero.
 inline constexpr int kSqHistoryWidth = 28;
 inline constexpr int kSqGapSlot = 10;
-// History column of pool column c.
-KOKKOS_INLINE_FUNCTION constexpr int sq_history_column(int c) { return c < kSqGapSlot ? c : c + 1; }
+inline constexpr int kSqMultiplierColumn = 9;  // history column of the warm start's multiplier
+inline constexpr int kSqCompactWidth = 4;
+// History column of pool column c (compact: the ellipsoid layout).
+KOKKOS_INLINE_FUNCTION constexpr int sq_history_column(int c, bool compact) {
+  return compact ? (c < 3 ? c : kSqMultiplierColumn) : (c < kSqGapSlot ? c : c + 1);
+}
 
 
 
@@ -118,7 +125,8 @@ struct SphereSqPairEval {
 
 // Superquadric–superquadric list. Per entry: the separation-cache gap bound (kernels comment at
 // the top). In the compact pool (a slot per active pair): the spring (3), the warm start (7) and
-// the last solve of a touching pair as its owner's body frame saw it (17, contact reuse below).
+// the last solve of a touching pair as its owner's body frame saw it (17, contact reuse below);
+// with only ellipsoids and no reuse, the spring and the multiplier (kSqCompactWidth).
 // A pair takes a slot when its narrow phase runs and keeps it while it is touching or close
 // (gap below kNearGap of the two smallest semi-axes); a pair that moves apart returns to the
 // gap alone. A pair that finds the pool full runs cold and without a stored spring for this step,
@@ -157,6 +165,7 @@ struct SqSqPairEval {
   SqContactOptions<Real> opt;
   bool bounding_rule;
   bool separation_cache;
+  bool compact;  // kSqCompactWidth columns: the warm start is the multiplier alone (all ellipsoids)
 
   KOKKOS_INLINE_FUNCTION void release(int k, int s) const {
     for (int c = 0; c < int(pool.extent(1)); ++c) pool(s, c) = Real(0);
@@ -252,12 +261,20 @@ struct SqSqPairEval {
   KOKKOS_INLINE_FUNCTION SqWarmStart<Real> warm_start(int s) const {
     SqWarmStart<Real> w;
     if (s < 0) return w;
+    if (compact) {
+      w.lambda = pool(s, 3);
+      return w;
+    }
     w.point_a = Vec3<Real>{pool(s, 3), pool(s, 4), pool(s, 5)};
     w.point_b = Vec3<Real>{pool(s, 6), pool(s, 7), pool(s, 8)};
     w.lambda = pool(s, 9);
     return w;
   }
   KOKKOS_INLINE_FUNCTION void store_warm_start(int s, const SqWarmStart<Real>& w) const {
+    if (compact) {
+      pool(s, 3) = w.lambda;
+      return;
+    }
     pool(s, 3) = w.point_a.x; pool(s, 4) = w.point_a.y; pool(s, 5) = w.point_a.z;
     pool(s, 6) = w.point_b.x; pool(s, 7) = w.point_b.y; pool(s, 8) = w.point_b.z;
     pool(s, 9) = w.lambda;

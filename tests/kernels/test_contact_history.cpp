@@ -201,7 +201,7 @@ TYPED_TEST(ContactHistoryTest, SlidingPairKeepsItsSpringWhenASortSwapsItsIndices
 
 // A flowing drum over many rebuilds with the sort on: no touching pair loses its history.
 template <class Real, class Exec, bool SQ>
-StepReport flowing_drum() {
+Scene flowing_drum_scene() {
   // Soft beads (E = 5 MPa, dt = 2e-5 s is 0.11 of their Rayleigh time), a drum turning from the
   // start so that the bed flows while it forms.
   Scene s = test::basic_scene(5e6, 0.5, 0.4, 2e-5);
@@ -230,7 +230,11 @@ StepReport flowing_drum() {
   s.insertion.region.length = 0.008;
   s.insertion.batch_size = SQ ? 40 : 100;
   s.insertion.every_steps = 1500;
-  Simulation<Real, Exec, SQ> sim(s);
+  return s;
+}
+template <class Real, class Exec, bool SQ>
+StepReport flowing_drum() {
+  Simulation<Real, Exec, SQ> sim(flowing_drum_scene<Real, Exec, SQ>());
   sim.setup();
   sim.advance(SQ ? 14000 : 15000);
   return sim.report();
@@ -258,6 +262,47 @@ TYPED_TEST(ContactHistoryTest, FlowingEllipsoidDrumLosesNoHistory) {
   std::printf("ellipsoids: %lld rebuilds, %lld touching histories carried, %lld lost, %lld solves, %.2f iterations per solve\n",
               (long long)r.rebuilds, (long long)r.history_carried, (long long)r.history_lost, (long long)r.newton_solves,
               double(r.newton_iterations) / double(std::max<std::int64_t>(1, r.newton_solves)));
+}
+
+// The ellipsoid drum keeps the compact pool (the spring and the multiplier, 4 columns); the same
+// drum with a blocky species that never enters keeps the full one (the warm start's two points
+// too, 10 columns). The ellipsoid solve starts from the multiplier alone, so both runs are the
+// same run, bit for bit, and a checkpoint of either layout resumes in the other without a change.
+TYPED_TEST(ContactHistoryTest, EllipsoidPoolLayoutsAreTheSameRunAndResumeAcross) {
+  using R = typename TypeParam::real_type;
+  using E = typename TypeParam::execution_space;
+  // Full lists: each particle sums its own forces in list order, so OpenMP runs repeat bit for bit
+  // too (atomic accumulation would not).
+  Scene compact = flowing_drum_scene<R, E, true>();
+  compact.numerics.accumulation = Accumulation::Full;
+  Scene full = compact;
+  full.species.push_back(test::superquadric_species("blocky", 1.2e-3, 1.2e-3, 1.2e-3, 3));
+  auto positions = [](const Simulation<R, E, true>& sim) {
+    const HostParticles h = sim.host_particles();
+    std::vector<double> v;
+    for (std::size_t i = 0; i < h.n; ++i)
+      for (int d = 0; d < 3; ++d) v.push_back(double(h.x(i, d)));
+    return v;
+  };
+  Simulation<R, E, true> a(compact), b(full);
+  a.setup();
+  b.setup();
+  a.advance(6000);
+  b.advance(6000);
+  EXPECT_EQ(a.history_width(), 11);
+  EXPECT_EQ(b.history_width(), 11);
+  ASSERT_GT(a.report().contacts, 20);
+  EXPECT_EQ(positions(a), positions(b)) << "the two pool layouts ran apart";
+  // Across layouts: the compact state goes on in a full engine and the full state in a compact one.
+  Simulation<R, E, true> a_in_full(full), b_in_compact(compact);
+  a_in_full.restore(a.state());
+  b_in_compact.restore(b.state());
+  a.advance(3000);
+  a_in_full.advance(3000);
+  b_in_compact.advance(3000);
+  EXPECT_EQ(positions(a_in_full), positions(a));
+  EXPECT_EQ(positions(b_in_compact), positions(a));
+  EXPECT_EQ(a_in_full.report().history_lost, 0);
 }
 
 }  // namespace

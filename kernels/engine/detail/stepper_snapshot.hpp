@@ -107,8 +107,9 @@ void Simulation<Real, Exec, HasSQ>::export_pair_history(const std::vector<std::i
           for (int c = 0; c < 3; ++c) vals[c] = double(hs[ty](k, c));
         } else if constexpr (HasSQ) {
           const int sl = hslot(k);
+          const bool compact = search_.pool.width == kSqCompactWidth;
           if (sl >= 0 && sl < int(hpool.extent(0)))
-            for (int c = 0; c < int(hpool.extent(1)); ++c) vals[std::size_t(sq_history_column(c))] = double(hpool(sl, c));
+            for (int c = 0; c < int(hpool.extent(1)); ++c) vals[std::size_t(sq_history_column(c, compact))] = double(hpool(sl, c));
           vals[kSqGapSlot] = double(hg(k, 0));
         }
         detail::emit_history(out, ids[std::size_t(i)], ids[std::size_t(hl[ty].nb(k))], vals);
@@ -212,7 +213,7 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
           std::array<Real, kSqPoolWidth> a{};
           bool any = false;
           for (int c = 0; c < pool.width; ++c) {
-            a[std::size_t(c)] = value(it->second, sq_history_column(c));
+            a[std::size_t(c)] = value(it->second, sq_history_column(c, pool.width == kSqCompactWidth));
             any = any || a[std::size_t(c)] != Real(0);
           }
           if (!any) continue;
