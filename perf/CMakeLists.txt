@@ -1,6 +1,9 @@
 # Benchmarks: scene-level throughput (bench_drum) and Google Benchmark kernel benchmarks.
 add_executable(bench_drum bench_drum.cpp)
 target_link_libraries(bench_drum PRIVATE tumbler_kernels tumbler_io tumbler_warnings)
+# Memory by View label at its peak, a Kokkos Tools library for any Tumbler program (its header).
+add_library(tumbler_memory_by_label SHARED memory_by_label.cpp)
+target_link_libraries(tumbler_memory_by_label PRIVATE tumbler_warnings)
 
 # The speed/accuracy study (docs/performance.md): cost and error of every numerics knob.
 if(TUMBLER_SUPERQUADRICS)
