@@ -1,7 +1,9 @@
 // tumbler check: validates a scene and prints what a user needs before a long run.
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include "apps/commands.hpp"
 #include "apps/driver/scene_summary.hpp"
@@ -100,11 +102,8 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
                           : fmt::format("checkpoints every {:g} s of wall time", ck.every_wall_seconds);
   fmt::print("  steps: {} to t = {:g} s; frames every {:g} s; {}\n", steps, scene.simulation.end_time, scene.output.every_time,
              checkpoints);
-  // Memory: particle SoA (x, v, omega, f, torque, x_build: 18 reals; q: 4; species, id) plus about
-  // 8 list entries of (int + 3 reals + id) per particle, doubled for the previous list.
-  const double real = scene.simulation.precision == Precision::Double ? 8 : 4;
-  const double per_particle = 22 * real + 12 + 2 * 8 * (4 + 3 * real + 8) + 9 * real;
-  fmt::print("  memory estimate {:.1f} MiB ({:.0f} bytes per particle)\n", per_particle * double(total) / 1048576.0, per_particle);
+  const MemoryEstimate mem = memory_estimate(scene, total, int(std::max(1u, std::thread::hardware_concurrency())));
+  fmt::print("  memory estimate {:.1f} MiB ({:.0f} bytes per particle)\n", mem.total / 1048576.0, mem.per_particle);
 
   const auto finish = [&] {
     fmt::print("{}\n", warnings ? fmt::format("{} warning(s)", warnings) : std::string("no warnings"));

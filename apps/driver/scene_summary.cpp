@@ -71,4 +71,38 @@ double drum_fill_fraction(const Scene& s, const ModelTables& t, const std::vecto
   return v / (M_PI * s.drum.radius * s.drum.radius * s.drum.length);
 }
 
+MemoryEstimate memory_estimate(const Scene& s, std::int64_t particles, int threads) {
+  const double real = s.simulation.precision == Precision::Double ? 8 : 4;
+  bool superquadrics = false, all_ellipsoids = true;
+  double sq_fraction = 0;
+  for (const SpeciesSpec& sp : s.species)
+    if (sp.shape == ShapeKind::Superquadric) {
+      superquadrics = true;
+      if (sp.n1 != 2 || sp.n2 != 2) all_ellipsoids = false;
+    }
+  if (superquadrics) {
+    std::int64_t n_sq = 0, n_all = 0;
+    for (const SpeciesSpec& sp : s.species) {
+      n_all += sp.count;
+      if (sp.shape == ShapeKind::Superquadric) n_sq += sp.count;
+    }
+    sq_fraction = n_all > 0 ? double(n_sq) / double(n_all) : 1.0;
+  }
+  // Per particle: x, v, omega, f, torque, the build positions and q (22 reals), id and species;
+  // the wall springs (9 reals) and the sort's scratch rows (16 reals, an id, a species); the
+  // guard's host copy of the state (13 reals, an id, a species); force copies per thread (6 reals).
+  double bytes = 22 * real + 12 + 9 * real + 16 * real + 12 + 13 * real + 12 + 6 * real * double(threads);
+  // Lists: two generations with 25% room; an entry is a partner and an owner index, plus a spring
+  // (sphere lists) or a gap bound and a pool slot (superquadric pairs).
+  const double room = 2 * 1.25;
+  bytes += (1 - sq_fraction) * 4 * room * (8 + 3 * real);
+  if (superquadrics) {
+    const int width = s.numerics.contact_reuse > 0 ? 27 : all_ellipsoids ? 4 : 10;
+    bytes += sq_fraction * 10 * room * (8 + real + 4);
+    bytes += sq_fraction * 4.25 * room * width * real;  // ~3 pairs a particle touching or near, and the room
+  }
+  return {bytes, bytes * double(particles)};
+}
+
 }  // namespace tumbler::app
+

@@ -1,6 +1,7 @@
 // Numbers a user needs before a long run: time scales of the contact model, fill fraction.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -42,5 +43,16 @@ StepLimit step_limit(const ModelTables& t);
 
 // Volume of particles to insert over the drum's volume (0 without a drum).
 double drum_fill_fraction(const Scene& s, const ModelTables& t, const std::vector<std::int64_t>& counts);
+
+// The engine's memory per particle, from its arrays and the list sizes measured on settled drum
+// beds (perf/memory_by_label.cpp; docs/performance.md): 4 half-list entries a sphere, 10 a
+// superquadric (bounding spheres plus skin; about a quarter touch), each list kept in two
+// generations with 25% room, and the contact pool of the superquadric pairs (4, 10 or 27 values
+// a pair by model). threads: the per-thread force copies of the OpenMP backend.
+struct MemoryEstimate {
+  double per_particle = 0;  // bytes
+  double total = 0;         // bytes
+};
+MemoryEstimate memory_estimate(const Scene& s, std::int64_t particles, int threads);
 
 }  // namespace tumbler::app
