@@ -81,6 +81,13 @@ KOKKOS_FORCEINLINE_FUNCTION R pw_second(const PwEval<R>& e, R l) {
   const R da = R(2) * dot(e.au, du), db = R(2) * dot(e.bu, du);
   return R(-2) * (m * e.a + l * e.b) + m * m * da - l * l * db;
 }
+// 1 / (a^2, b^2, c^2) with one division.
+template <class R>
+KOKKOS_FORCEINLINE_FUNCTION Vec3<R> inverse_squares(R a, R b, R c) {
+  const R r = R(1) / (a * b * c);
+  const R ia = b * c * r, ib = a * c * r, ic = a * b * r;
+  return {ia * ia, ib * ib, ic * ic};
+}
 
 // The solve from the box test on (the caller has A at the origin of its frame, B's centre at cb and
 // its orientation mb there). opt.max_iterations Newton steps, then opt.fallback_iterations more
@@ -99,8 +106,7 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
     l = Real(1) / (Real(1) + warm.lambda);
   } else {
     // Centre line: spheres of A's and B's extents along it would give l = rho_A / (rho_A + rho_B).
-    const Vec3<Real> ia{Real(1) / ainv.x, Real(1) / ainv.y, Real(1) / ainv.z};
-    const Vec3<Real> ib{Real(1) / (sb.a * sb.a), Real(1) / (sb.b * sb.b), Real(1) / (sb.c * sb.c)};
+    const Vec3<Real> ia = inverse_squares(sa.a, sa.b, sa.c), ib = inverse_squares(sb.a, sb.b, sb.c);
     const Vec3<Real> yb = mul_transpose(mb, cb);
     const Real ga = kmath::sqrt(dot(cb, hadamard(ia, cb))), gb = kmath::sqrt(dot(yb, hadamard(ib, yb)));
     l = gb / (ga + gb);
@@ -116,12 +122,20 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
       ok = true;
       break;
     }
-    // A warm pair proven apart: F(l) <= t^2, so t >= sqrt(F(l)) > 1 + margin (the separation
-    // cache's bound, reported as the scale; no surface points are needed).
-    if (it == 0 && warm_ok && e.f > (Real(1) + Real(10) * tol) * (Real(1) + Real(10) * tol)) {
+    // Proven apart by the first evaluation: F(l) <= t^2, so t >= sqrt(F(l)) > 1 + margin (the
+    // separation cache's bound, reported as the scale; no surface points are needed). From a warm
+    // start the bound is tight to second order in the error of l; the pair keeps l after one
+    // Newton step as its next start, so a start from the centre line tightens solve by solve.
+    if (it == 0 && e.f > (Real(1) + Real(10) * tol) * (Real(1) + Real(10) * tol)) {
+      const Vec3<Real> x = (Real(1) - l) * hadamard(ainv, e.u);
+      const Real f2 = pw_second(e, l);
+      Real next = f2 < Real(0) ? l - e.f1 / f2 : l;
+      if (!(next > Real(0) && next < Real(1))) next = l;
       out.converged = true;
       out.scale = kmath::sqrt(e.f);
-      out.warm = warm;
+      out.warm.point_a = x;
+      out.warm.point_b = mul_transpose(mb, x - cb);
+      out.warm.lambda = (Real(1) - next) / next;
       return;
     }
     if (it >= budget) break;
@@ -131,9 +145,9 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
     const Real f2 = pw_second(e, l);
     Real next = f2 < Real(0) ? l - e.f1 / f2 : Real(0.5) * (lo + hi);
     if (!(next > lo && next < hi)) next = Real(0.5) * (lo + hi);
+    ++out.iterations;
     l = next;
     e = pw_evaluate(ainv, binv, cb, l);
-    ++out.iterations;
   }
   if (!ok) out.fallback = true;  // the first budget did not end it (counted)
   if (!e.ok) return;             // degenerate (never seen for positive semi-axes): no contact, flagged
@@ -146,8 +160,7 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
   if (ok && out.scale > Real(1) + Real(10) * tol) return;  // apart: no surface points needed
   // Common normal from B to A: grad G_A is along u at x.
   const Vec3<Real> n = normalized(-e.u);
-  const Vec3<Real> ia{Real(1) / ainv.x, Real(1) / ainv.y, Real(1) / ainv.z};
-  const Vec3<Real> ib{Real(1) / (sb.a * sb.a), Real(1) / (sb.b * sb.b), Real(1) / (sb.c * sb.c)};
+  const Vec3<Real> ia = inverse_squares(sa.a, sa.b, sa.c), ib = inverse_squares(sb.a, sb.b, sb.c);
   const Vec3<Real> yb = out.warm.point_b, nb = mul_transpose(mb, n);
   const Real s_a = diagonal_quadric_distance(ia, x, -n);
   const Real s_b = diagonal_quadric_distance(ib, yb, nb);

@@ -318,9 +318,15 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact_with(
   const Vec3<Real> cb = rotate_inv(qa, d);
   const Mat3<Real> mb = rotation_matrix(conj(qa) * qb);
   // A pair with a warm start was solved last step (in contact, or apart by less than its
-  // separation bound): the box test would rarely reject it and costs ~7% of a warm solve.
+  // separation bound): the box test would rarely reject it and costs ~7% of a warm solve. Two
+  // ellipsoids skip it: the first evaluation of their solve proves a pair apart for less, and
+  // with a bound on its gap that the separation cache keeps (a box rejection leaves none).
   const bool warm_ok = warm.lambda > Real(0);
-  if (opt.use_obb && !warm_ok && obb_separated(Vec3<Real>{sa.a, sa.b, sa.c}, Vec3<Real>{sb.a, sb.b, sb.c}, mb, cb)) return out;
+  const bool ellipsoids = sa.n1 == Real(2) && sa.n2 == Real(2) && sb.n1 == Real(2) && sb.n2 == Real(2);
+  const bool ellipsoid_path = shortcuts.ellipsoid_closed_form && ellipsoids;
+  if (opt.use_obb && !warm_ok && !ellipsoid_path &&
+      obb_separated(Vec3<Real>{sa.a, sa.b, sa.c}, Vec3<Real>{sb.a, sb.b, sb.c}, mb, cb))
+    return out;
   if (!(norm2(cb) > Real(0))) {  // coincident centres: no midway point; report a deep contact
     out.contact = true;
     out.overlap = ra + rb;
@@ -331,8 +337,7 @@ KOKKOS_INLINE_FUNCTION SqContactResult<Real> superquadric_contact_with(
     out.fallback = true;
     return out;
   }
-  const bool ellipsoids = sa.n1 == Real(2) && sa.n2 == Real(2) && sb.n1 == Real(2) && sb.n2 == Real(2);
-  if (shortcuts.ellipsoid_closed_form && ellipsoids) {
+  if (ellipsoid_path) {
     solve_ellipsoid_pair(sa, sb, xa, qa, mb, cb, opt, warm, out);
   } else {
     solve_superquadric_pair(GeneralPairGeometry<Real>{sa, sb, mb, cb, shortcuts.predicted_surface_stop,

@@ -492,14 +492,21 @@ TYPED_TEST(SuperquadricContact, EllipsoidWarmStartAndSeparationBound) {
   }
   const auto afirst = solve_on_backend<Exec, R>(apart, Method::General, opt);
   const auto awarm = solve_on_backend<Exec, R>(apart_moved, Method::General, opt, &afirst);
-  const auto acold = solve_on_backend<Exec, R>(apart_moved, Method::General, opt);
+  // The converged t of the moved pairs (the general solver iterates to convergence for pairs apart;
+  // the ellipsoid path may stop at its first evaluation's bound).
+  const auto acold = solve_on_backend<Exec, R>(apart_moved, Method::GeneralNewton, opt);
   double worst_low = 0, worst_over = 0;
   int proven = 0;
   int still_apart = 0;
   for (size_t i = 0; i < apart.size(); ++i) {
     EXPECT_TRUE(acold[i].converged);
-    EXPECT_EQ(awarm[i].contact, acold[i].contact);  // the move closes the smallest gaps
-    if (acold[i].contact) continue;
+    // The move closes the smallest gaps; a pair within the precision's error of touching (t = 1
+    // to 1e-9 / 2e-5) may come out either way in the two algorithms.
+    const bool borderline = std::abs(acold[i].t - 1) <= (sizeof(R) == 8 ? 1e-9 : 2e-5);
+    if (!borderline) {
+      EXPECT_EQ(awarm[i].contact, acold[i].contact);
+    }
+    if (acold[i].contact || awarm[i].contact) continue;
     ++still_apart;
     if (awarm[i].iterations == 0) {
       ++proven;
@@ -513,8 +520,9 @@ TYPED_TEST(SuperquadricContact, EllipsoidWarmStartAndSeparationBound) {
             << " proven by one evaluation, bound below t by at most " << worst_low << " of t - 1, above by "
             << worst_over << "\n";
   // Measured: touching pairs 1.45 / 0.87 iterations on average, at most 2 / 1 (double / float);
-  // apart pairs 188 of 188 / 182 of 188 proven by the one evaluation, the bound at most 0.19% /
-  // 0.45% of t - 1 below the converged t, and never above it beyond float rounding (3.6e-7).
+  // apart pairs 188 of 188 / 182 of 188 proven by the one evaluation, the bound at most 0.53% /
+  // 0.52% of t - 1 below the converged t (the first solve was itself a bound from the centre line,
+  // whose l moved one Newton step), and never above it beyond float rounding (4.8e-7).
   EXPECT_LE(worst, 2);
   EXPECT_LT(mean, 1.7);
   EXPECT_GE(proven, still_apart * 9 / 10);

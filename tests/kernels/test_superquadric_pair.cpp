@@ -103,10 +103,11 @@ TYPED_TEST(SuperquadricPair, SeparationCacheNeverMissesAContact) {
               with_contacts_on, solves_on, solves_off);
   EXPECT_GT(with_contacts_on, 100);  // the cloud exercises contacts, not an empty box
   EXPECT_EQ(with_contacts_on, with_contacts_off);
-  // The cache skips pairs whose separation bound still holds: measured 7169 solves against 20217
-  // (0.355) on Serial and OpenMP. Asserted below 0.45: a cache that stopped skipping a quarter
-  // of what it skips now would fail.
-  EXPECT_LT(double(solves_on), 0.45 * double(solves_off));
+  // The cache skips pairs whose separation bound still holds: measured 7308 solves against 38198
+  // (0.19) on Serial and OpenMP (without the cache, the ellipsoid pairs a box test used to reject
+  // uncounted are solved, and counted, every step). Asserted below 0.3: a cache that lost one in
+  // seven of the skips it makes now would fail.
+  EXPECT_LT(double(solves_on), 0.3 * double(solves_off));
 }
 
 }  // namespace
