@@ -11,13 +11,19 @@
 // end of the timed steps, per particle (SoA arrays, neighbour list, contact history, bins).
 // device_memory_bytes_per_particle (CUDA builds): growth of the GPU memory in use over the same
 // interval, per particle (0 where no GPU backend is compiled in).
+// engine_bytes_per_particle: the peak of the engine's live Kokkos allocations over the same
+// interval (every memory space), per particle, counted through Kokkos's allocation callbacks; -1
+// when a Kokkos Tools library is loaded (its callbacks are left alone). After --resume the
+// resident-set figure is dominated by reading the checkpoint; this one is the engine's own.
 #include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <unordered_map>
 
 #include "core/error.hpp"
 #include "core/kokkos_compat.hpp"
@@ -88,6 +94,30 @@ tumbler::RunState tile_state(const tumbler::RunState& s, tumbler::Scene& scene, 
   return t;
 }
 
+// Live Kokkos allocations and their peak, through Kokkos's allocation callbacks (allocations are
+// made from host code, one at a time).
+struct AllocationCount {
+  std::unordered_map<const void*, std::uint64_t> live;
+  std::uint64_t total = 0, peak = 0;
+};
+AllocationCount& allocations() {
+  static AllocationCount a;
+  return a;
+}
+void on_allocate(const Kokkos_Profiling_SpaceHandle, const char*, const void* ptr, const std::uint64_t size) {
+  AllocationCount& a = allocations();
+  a.live[ptr] = size;
+  a.total += size;
+  a.peak = std::max(a.peak, a.total);
+}
+void on_deallocate(const Kokkos_Profiling_SpaceHandle, const char*, const void* ptr, const std::uint64_t) {
+  AllocationCount& a = allocations();
+  const auto it = a.live.find(ptr);
+  if (it == a.live.end()) return;
+  a.total -= it->second;
+  a.live.erase(it);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -137,6 +167,11 @@ int main(int argc, char** argv) {
     }
     const double rss0 = max_rss_bytes();
     const double dev0 = device_used_bytes();
+    const bool count_allocations = !Kokkos::Tools::profileLibraryLoaded();
+    if (count_allocations) {
+      Kokkos::Tools::Experimental::set_allocate_data_callback(on_allocate);
+      Kokkos::Tools::Experimental::set_deallocate_data_callback(on_deallocate);
+    }
     auto e = tumbler::make_engine(s, backend);
     if (resume.empty()) {
       e->setup();
@@ -156,12 +191,14 @@ int main(int argc, char** argv) {
         "{\"scene\": \"%s\", \"particles\": %zu, \"backend\": \"%s\", \"threads\": %d, \"precision\": \"%s\", "
         "\"accumulation\": \"%s\", \"pair_policy\": \"%s\", \"team_size\": %d, \"vector_length\": %d, \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"contacts\": %d, "
         "\"wall_contacts\": %d, \"rebuilds\": %lld, \"neighbor_pairs\": %lld, \"newton_solves\": %lld, \"newton_iterations\": %lld, "
-        "\"newton_fallbacks\": %lld, \"memory_bytes_per_particle\": %.0f, \"device_memory_bytes_per_particle\": %.0f}\n",
+        "\"newton_fallbacks\": %lld, \"memory_bytes_per_particle\": %.0f, \"device_memory_bytes_per_particle\": %.0f, "
+        "\"engine_bytes_per_particle\": %.0f}\n",
         scene_path.c_str(), e->size(), e->backend().c_str(), Kokkos::DefaultHostExecutionSpace().concurrency(),
         e->precision().c_str(), e->accumulation().c_str(), policy == "team" ? "team" : "range", team_size, vector_length, steps, wall, rate, r.contacts, r.wall_contacts,
         (long long)(r.rebuilds - rb), (long long)r.neighbor_pairs, (long long)r.newton_solves, (long long)r.newton_iterations,
         (long long)r.newton_fallbacks, (max_rss_bytes() - rss0) / double(std::max<std::size_t>(e->size(), 1)),
-        (device_used_bytes() - dev0) / double(std::max<std::size_t>(e->size(), 1)));
+        (device_used_bytes() - dev0) / double(std::max<std::size_t>(e->size(), 1)),
+        count_allocations ? double(allocations().peak) / double(std::max<std::size_t>(e->size(), 1)) : -1.0);
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "bench_drum: error: %s\n", ex.what());
     rc = 1;
