@@ -66,5 +66,28 @@ KOKKOS_INLINE_FUNCTION R min_semi_axis(const SuperquadricShape<R>& s) {
   return tmin(s.a, tmin(s.b, s.c));
 }
 
+// The warm start of a midway point x (A's frame; B's centre cb and orientation mb there) with
+// multiplier mu.
+template <class R>
+KOKKOS_FORCEINLINE_FUNCTION SqWarmStart<R> midway_warm_start(const Vec3<R>& x, const Mat3<R>& mb, const Vec3<R>& cb, R mu) {
+  return {x, mul_transpose(mb, x - cb), mu};
+}
+
+// The contact of a solved pair from its midway point x and common normal n (B to A), both in A's
+// frame, and the distances s_a, s_b from x to each surface along -n and n: overlap, contact flag,
+// world normal and world contact point (the midpoint of the surface points). Returns the surface
+// points pa, pb in A's frame, for the curvature radii.
+template <class R>
+KOKKOS_FORCEINLINE_FUNCTION void set_surface_contact(SqContactResult<R>& out, const Vec3<R>& xa, const Quat<R>& qa,
+                                                     const Vec3<R>& x, const Vec3<R>& n, R s_a, R s_b, Vec3<R>& pa,
+                                                     Vec3<R>& pb) {
+  out.overlap = s_a + s_b;
+  out.contact = out.overlap > R(0);
+  out.normal = rotate(qa, n);
+  pa = x - s_a * n;
+  pb = x + s_b * n;
+  out.point = xa + rotate(qa, R(0.5) * (pa + pb));
+}
+
 }  // namespace detail
 }  // namespace tumbler

@@ -127,15 +127,12 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
     // start the bound is tight to second order in the error of l; the pair keeps l after one
     // Newton step as its next start, so a start from the centre line tightens solve by solve.
     if (it == 0 && e.f > (Real(1) + Real(10) * tol) * (Real(1) + Real(10) * tol)) {
-      const Vec3<Real> x = (Real(1) - l) * hadamard(ainv, e.u);
       const Real f2 = pw_second(e, l);
       Real next = f2 < Real(0) ? l - e.f1 / f2 : l;
       if (!(next > Real(0) && next < Real(1))) next = l;
       out.converged = true;
       out.scale = kmath::sqrt(e.f);
-      out.warm.point_a = x;
-      out.warm.point_b = mul_transpose(mb, x - cb);
-      out.warm.lambda = (Real(1) - next) / next;
+      out.warm = midway_warm_start((Real(1) - l) * hadamard(ainv, e.u), mb, cb, (Real(1) - next) / next);
       return;
     }
     if (it >= budget) break;
@@ -154,9 +151,7 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
   const Vec3<Real> x = (Real(1) - l) * hadamard(ainv, e.u);
   out.converged = ok;
   out.scale = Real(0.5) * (e.ga + e.gb);
-  out.warm.point_a = x;
-  out.warm.point_b = mul_transpose(mb, x - cb);
-  out.warm.lambda = (Real(1) - l) / l;
+  out.warm = midway_warm_start(x, mb, cb, (Real(1) - l) / l);
   if (ok && out.scale > Real(1) + Real(10) * tol) return;  // apart: no surface points needed
   // Common normal from B to A: grad G_A is along u at x.
   const Vec3<Real> n = normalized(-e.u);
@@ -164,11 +159,8 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& 
   const Vec3<Real> yb = out.warm.point_b, nb = mul_transpose(mb, n);
   const Real s_a = diagonal_quadric_distance(ia, x, -n);
   const Real s_b = diagonal_quadric_distance(ib, yb, nb);
-  out.overlap = s_a + s_b;
-  out.contact = out.overlap > Real(0);
-  out.normal = rotate(qa, n);
-  const Vec3<Real> pa = x - s_a * n, pb = x + s_b * n;
-  out.point = xa + rotate(qa, Real(0.5) * (pa + pb));
+  Vec3<Real> pa, pb;
+  set_surface_contact(out, xa, qa, x, n, s_a, s_b, pa, pb);
   if (out.contact) {
     out.radius_a = contact_curvature_radius(sa, diagonal_quadric_mean_radius(ia, pa));
     out.radius_b = contact_curvature_radius(sb, diagonal_quadric_mean_radius(ib, yb + s_b * nb));

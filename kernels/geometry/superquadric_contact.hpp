@@ -282,9 +282,7 @@ KOKKOS_INLINE_FUNCTION void solve_superquadric_pair(const Geo& geo, const Superq
     }
   }
   out.converged = ok;
-  out.warm.point_a = x;
-  out.warm.point_b = mul_transpose(mb, x - cb);
-  out.warm.lambda = lam;
+  out.warm = midway_warm_start(x, mb, cb, lam);
   out.scale = Real(0.5) * (e.a.G + e.b.G);
   // Separated (the surfaces scaled by t meet: t > 1 means a gap): no surface points needed. The
   // margin keeps pairs within the solver tolerance of touching on the full path.
@@ -293,11 +291,8 @@ KOKKOS_INLINE_FUNCTION void solve_superquadric_pair(const Geo& geo, const Superq
   const Vec3<Real> n = normalized(normalized(e.b.grad) - normalized(e.a.grad));
   const Real s_a = geo.distance_a(x, -n, opt.tolerance, e.a);
   const Real s_b = geo.distance_b(x, n, opt.tolerance, e.b);
-  out.overlap = s_a + s_b;
-  out.contact = out.overlap > Real(0);
-  out.normal = rotate(qa, n);
-  const Vec3<Real> pa = x - s_a * n, pb = x + s_b * n;
-  out.point = xa + rotate(qa, Real(0.5) * (pa + pb));
+  Vec3<Real> pa, pb;
+  set_surface_contact(out, xa, qa, x, n, s_a, s_b, pa, pb);
   if (out.contact) {
     out.radius_a = geo.radius_a(pa);
     out.radius_b = geo.radius_b(pb);
