@@ -73,13 +73,9 @@ double drum_fill_fraction(const Scene& s, const ModelTables& t, const std::vecto
 
 MemoryEstimate memory_estimate(const Scene& s, std::int64_t particles, int threads) {
   const double real = s.simulation.precision == Precision::Double ? 8 : 4;
-  bool superquadrics = false, all_ellipsoids = true;
+  bool superquadrics = false;
   double sq_fraction = 0;
-  for (const SpeciesSpec& sp : s.species)
-    if (sp.shape == ShapeKind::Superquadric) {
-      superquadrics = true;
-      if (sp.n1 != 2 || sp.n2 != 2) all_ellipsoids = false;
-    }
+  for (const SpeciesSpec& sp : s.species) superquadrics = superquadrics || sp.shape == ShapeKind::Superquadric;
   if (superquadrics) {
     std::int64_t n_sq = 0, n_all = 0;
     for (const SpeciesSpec& sp : s.species) {
@@ -97,7 +93,7 @@ MemoryEstimate memory_estimate(const Scene& s, std::int64_t particles, int threa
   const double room = 2 * 1.25;
   bytes += (1 - sq_fraction) * 4 * room * (8 + 3 * real);
   if (superquadrics) {
-    const int width = s.numerics.contact_reuse > 0 ? 27 : all_ellipsoids ? 4 : 10;
+    const int width = contact_pool_width(s);
     bytes += sq_fraction * 10 * room * (8 + real + 4);
     bytes += sq_fraction * 4.25 * room * width * real;  // ~3 pairs a particle touching or near, and the room
   }

@@ -3,6 +3,7 @@
 #include "kernels/physics/restitution.hpp"
 #include "core/error.hpp"
 #include "kernels/engine/reports.hpp"
+#include "kernels/forces/superquadric_pair.hpp"
 #include "shapes/mass_properties.hpp"
 
 namespace tumbler {
@@ -56,6 +57,13 @@ ModelTables build_model_tables(const Scene& scene) {
     }
   }
   return t;
+}
+
+int contact_pool_width(const Scene& scene) {
+  if (scene.numerics.contact_reuse > 0) return kSqPoolWidth;
+  for (const SpeciesSpec& sp : scene.species)
+    if (sp.shape == ShapeKind::Superquadric && (sp.n1 != 2 || sp.n2 != 2)) return kSqReuse;
+  return kSqCompactWidth;
 }
 
 }  // namespace tumbler

@@ -21,6 +21,11 @@ struct ModelTables {
 };
 ModelTables build_model_tables(const Scene& scene);
 
+// Reals a superquadric pair keeps in the contact pool (kernels/forces/superquadric_pair.hpp): 27
+// with contact reuse, 4 when every superquadric is an ellipsoid (the multiplier is the whole warm
+// start), otherwise 10.
+int contact_pool_width(const Scene& scene);
+
 // The speed no particle can reach in a sound run, before the guard's factor: the free fall
 // across the vertical extent H of the drum, the insertion region and the finite planes, plus
 // the drum's wall speed and the insertion speed, sqrt(2 g H) + omega R + |v_insert|. Without a

@@ -24,13 +24,7 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   search_.cell_size = Real(2) * dev_.max_bounding_radius + search_.skin;
   upload_walls(scene_, double(dev_.max_bounding_radius + search_.skin), dev_);
   sq_options_ = solver_options<Real>(scene_, tables_);
-  // The pool's columns (kernels/forces/superquadric_pair.hpp): with contact reuse the kept solve
-  // too; with only ellipsoids the compact warm start (the multiplier).
-  bool all_ellipsoids = true;
-  for (const SpeciesSpec& sp : scene_.species)
-    if (sp.shape == ShapeKind::Superquadric && (sp.n1 != 2 || sp.n2 != 2)) all_ellipsoids = false;
-  search_.pool.width = search_.pool_prev.width =
-      scene_.numerics.contact_reuse > 0 ? kSqPoolWidth : all_ellipsoids ? kSqCompactWidth : kSqReuse;
+  search_.pool.width = search_.pool_prev.width = contact_pool_width(scene_);
   acc_.mode = scene_.numerics.accumulation;
   set_accumulation(acc_.mode);
   configure_pair_policy(scene_, acc_);
