@@ -23,13 +23,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <unordered_map>
 
 #include "core/error.hpp"
 #include "core/kokkos_compat.hpp"
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
 #include "kernels/engine/engine.hpp"
+#include "live_allocations.hpp"
 
 #ifdef KOKKOS_ENABLE_CUDA
 #include <cuda_runtime_api.h>
@@ -94,28 +94,16 @@ tumbler::RunState tile_state(const tumbler::RunState& s, tumbler::Scene& scene, 
   return t;
 }
 
-// Live Kokkos allocations and their peak, through Kokkos's allocation callbacks (allocations are
-// made from host code, one at a time).
-struct AllocationCount {
-  std::unordered_map<const void*, std::uint64_t> live;
-  std::uint64_t total = 0, peak = 0;
-};
-AllocationCount& allocations() {
-  static AllocationCount a;
+// The engine's live Kokkos allocations and their peak (perf/live_allocations.hpp).
+tumbler::perf::LiveAllocations& allocations() {
+  static tumbler::perf::LiveAllocations a;
   return a;
 }
 void on_allocate(const Kokkos_Profiling_SpaceHandle, const char*, const void* ptr, const std::uint64_t size) {
-  AllocationCount& a = allocations();
-  a.live[ptr] = size;
-  a.total += size;
-  a.peak = std::max(a.peak, a.total);
+  allocations().add(ptr, std::string(), size);
 }
 void on_deallocate(const Kokkos_Profiling_SpaceHandle, const char*, const void* ptr, const std::uint64_t) {
-  AllocationCount& a = allocations();
-  const auto it = a.live.find(ptr);
-  if (it == a.live.end()) return;
-  a.total -= it->second;
-  a.live.erase(it);
+  allocations().remove(ptr);
 }
 
 }  // namespace
@@ -198,7 +186,7 @@ int main(int argc, char** argv) {
         (long long)(r.rebuilds - rb), (long long)r.neighbor_pairs, (long long)r.newton_solves, (long long)r.newton_iterations,
         (long long)r.newton_fallbacks, (max_rss_bytes() - rss0) / double(std::max<std::size_t>(e->size(), 1)),
         (device_used_bytes() - dev0) / double(std::max<std::size_t>(e->size(), 1)),
-        count_allocations ? double(allocations().peak) / double(std::max<std::size_t>(e->size(), 1)) : -1.0);
+        count_allocations ? double(allocations().peak()) / double(std::max<std::size_t>(e->size(), 1)) : -1.0);
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "bench_drum: error: %s\n", ex.what());
     rc = 1;

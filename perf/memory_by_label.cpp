@@ -6,20 +6,14 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
-#include <map>
 #include <string>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
+#include "live_allocations.hpp"
+
 namespace {
-struct Allocation {
-  std::string key;
-  std::uint64_t bytes;
-};
-std::unordered_map<const void*, Allocation> live;
-std::map<std::string, std::uint64_t> by_key, at_peak;
-std::uint64_t total = 0, peak = 0;
+tumbler::perf::LiveAllocations allocations;
 }  // namespace
 
 // The layout Kokkos passes a memory space's name in.
@@ -30,27 +24,15 @@ struct SpaceHandle {
 extern "C" void kokkosp_init_library(int, std::uint64_t, std::uint32_t, void*) {}
 
 extern "C" void kokkosp_allocate_data(SpaceHandle space, const char* label, const void* ptr, std::uint64_t size) {
-  const std::string key = std::string(label) + " [" + space.name + "]";
-  live[ptr] = {key, size};
-  by_key[key] += size;
-  total += size;
-  if (total > peak) {
-    peak = total;
-    at_peak = by_key;
-  }
+  allocations.add(ptr, std::string(label) + " [" + space.name + "]", size);
 }
 
-extern "C" void kokkosp_deallocate_data(SpaceHandle, const char*, const void* ptr, std::uint64_t) {
-  const auto it = live.find(ptr);
-  if (it == live.end()) return;
-  by_key[it->second.key] -= it->second.bytes;
-  total -= it->second.bytes;
-  live.erase(it);
-}
+extern "C" void kokkosp_deallocate_data(SpaceHandle, const char*, const void* ptr, std::uint64_t) { allocations.remove(ptr); }
 
 extern "C" void kokkosp_finalize_library() {
   std::vector<std::pair<std::uint64_t, std::string>> rows;
-  for (const auto& [key, bytes] : at_peak)
+  const std::uint64_t peak = allocations.peak();
+  for (const auto& [key, bytes] : allocations.at_peak())
     if (bytes > 0) rows.emplace_back(bytes, key);
   std::sort(rows.rbegin(), rows.rend());
   std::fprintf(stderr, "Kokkos allocations at their peak: %.2f MB\n", double(peak) / 1e6);
