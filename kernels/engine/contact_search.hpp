@@ -64,14 +64,16 @@ struct ContactSearch {
     x_build = xb;
   }
 
-  // The typed lists of the n particles at positions x (the build positions on a restore).
+  // The typed lists of the n particles at positions x (the build positions on a restore). The
+  // sphere list is evaluated by rows and needs no entry owners; the superquadric lists are
+  // evaluated entry by entry (stepper_forces.hpp) and do.
   void build_lists(const PositionView& x, const IdView& id, const Kokkos::View<int*, mem>& species,
                    const Kokkos::View<SpeciesParams<Real>*, mem>& sp, int n, bool half) {
     const RadiusOf<Real, Exec> radius_of{species, sp};
     if constexpr (HasSQ) {
-      build_typed_neighbor_lists<3>(x, id, n, radius_of, PairTypeOf<Real, Exec>{species, sp}, skin, domain, grid, half, lists);
+      build_typed_neighbor_lists<3>(x, id, n, radius_of, PairTypeOf<Real, Exec>{species, sp}, skin, domain, grid, half, lists, 0b110u);
     } else {
-      build_neighbor_list(x, id, n, radius_of, skin, domain, grid, half, lists[0]);
+      build_neighbor_list(x, id, n, radius_of, skin, domain, grid, half, lists[0], false);
     }
   }
 

@@ -23,7 +23,8 @@ struct NeighborList {
   using mem = typename Exec::memory_space;
   Kokkos::View<int*, mem> offsets;    // (n + 1) start of each owner's row
   Kokkos::View<int*, mem> neighbors;  // (>= pairs) partner of each entry
-  Kokkos::View<int*, mem> owner;      // (>= pairs) owner row of each entry, for pair-parallel kernels
+  Kokkos::View<int*, mem> owner;      // (>= pairs) owner row of each entry, for pair-parallel kernels;
+                                      // empty for a list built without it (row kernels only)
   int n = 0;
   int pairs = 0;
   bool half = true;
@@ -90,11 +91,13 @@ struct ListViews {
 
 // Builds NT typed lists: list type_of(i, j) receives the pair. radius_of(i) gives the bounding
 // radius of particle i, id(i) its persistent id. Storage is kept between builds (it grows by a
-// quarter when it must), so a rebuild allocates nothing in the steady state.
+// quarter when it must), so a rebuild allocates nothing in the steady state. Only the lists whose
+// bit is set in owner_lists get the owner of each entry (pair-parallel kernels need it; row
+// kernels do not, and it costs 4 B an entry).
 template <int NT, class Real, class Exec, class XView, class IdView, class RadiusFn, class TypeFn>
 void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const RadiusFn& radius_of, const TypeFn& type_of,
                                 Real skin, const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half,
-                                NeighborList<Exec>* lists) {
+                                NeighborList<Exec>* lists, unsigned owner_lists = ~0u) {
   using mem = typename Exec::memory_space;
   detail::ListViews<NT, Exec> off, nb, own;
   for (int t = 0; t < NT; ++t) {
@@ -125,8 +128,11 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
         total);
     NeighborList<Exec>& l = lists[t];
     l.pairs = total;
-    if (int(l.neighbors.extent(0)) < total) {
+    if (int(l.neighbors.extent(0)) < total)
       l.neighbors = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "nl_neighbors"), total + total / 4 + 16);
+    if (!((owner_lists >> t) & 1u)) {
+      l.owner = Kokkos::View<int*, mem>();
+    } else if (int(l.owner.extent(0)) < total) {
       l.owner = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "nl_owner"), total + total / 4 + 16);
     }
     nb.v[t] = l.neighbors;
@@ -139,7 +145,7 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
         auto filler = [&](int j) {
           const int t = type_of(i, j);
           nb.v[t](slot[t]) = j;
-          own.v[t](slot[t]) = i;
+          if (own.v[t].data() != nullptr) own.v[t](slot[t]) = i;
           slot[t] += 1;
         };
         stencil.visit(i, filler);
@@ -149,8 +155,9 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
 // One untyped list.
 template <class Real, class Exec, class XView, class IdView, class RadiusFn>
 void build_neighbor_list(const XView& x, const IdView& id, int n, const RadiusFn& radius_of, Real skin,
-                         const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half, NeighborList<Exec>& list) {
-  build_typed_neighbor_lists<1>(x, id, n, radius_of, SingleListType{}, skin, dom, grid, half, &list);
+                         const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half, NeighborList<Exec>& list,
+                         bool with_owner = true) {
+  build_typed_neighbor_lists<1>(x, id, n, radius_of, SingleListType{}, skin, dom, grid, half, &list, with_owner ? 1u : 0u);
 }
 
 }  // namespace tumbler
