@@ -47,8 +47,9 @@ struct ContactSearch {
   CellGrid<Real, Exec> grid;
   NeighborList<Exec> lists[kTypes], lists_prev[kTypes];
   EntryState<Real, 3, Exec> spring[2], spring_prev[2];  // per entry, lists 0 and 1
-  EntryState<Real, 1, Exec> gap, gap_prev;              // per entry, list 2
-  ContactPool<Real, kSqPoolWidth, Exec> pool, pool_prev;  // list 2
+  EntryState<float, 1, Exec> gap, gap_prev;             // per entry, list 2, in float (gap_bound_store)
+  ContactPool<Real, kSqPoolWidth, Exec> pool;  // list 2 (its values held once, contact_history.hpp)
+  Kokkos::View<int*, mem> pool_slot_prev;       // list 2: each previous entry's slot
   int pool_boost = 0;  // extra pool room after an overflow
   int prev_n = 0;      // particles at the previous build
   Kokkos::View<int*, mem> row_of_id, match;
@@ -84,7 +85,13 @@ struct ContactSearch {
                std::int64_t next_id, StepReport& report) {
     const int n = int(p.size);
     index_rows_by_id<Exec>(old_ids, prev_n, next_id, row_of_id);
-    for (int t = 0; t < kTypes; ++t) std::swap(lists[t], lists_prev[t]);
+    // The previous lists are kept for their rows and partners (the history carry); their entry
+    // owners are not needed, so one owner array serves every build.
+    for (int t = 0; t < kTypes; ++t) {
+      std::swap(lists[t], lists_prev[t]);
+      std::swap(lists[t].owner, lists_prev[t].owner);
+      lists_prev[t].owner = Kokkos::View<int*, mem>();
+    }
     build_lists(p.x, p.id, p.species, sp, n, half);
     std::int64_t before = 0, after = 0;
     carry_history(old_ids, p.id, before, after);
@@ -123,15 +130,13 @@ struct ContactSearch {
     }
     if constexpr (HasSQ) {
       std::swap(gap, gap_prev);
-      std::swap(pool, pool_prev);
-      int prev_used = 0;
-      if (pool_prev.used.data() != nullptr) Kokkos::deep_copy(prev_used, pool_prev.used);
-      before += count_live_slots(lists_prev[2].pairs, pool_prev, 3);
+      std::swap(pool.slot, pool_slot_prev);
+      before += count_live_slots<Real, Exec>(lists_prev[2].pairs, pool_slot_prev, pool.values, 3);
       match_entries(lists_prev[2], old_ids, row_of_id, lists[2], ids, match);
       carry_entry_state(match, lists[2].pairs, gap_prev, gap, 1);
       int touching = 0;
       const int room = lists[2].pairs / 8 + 64 + pool_boost;
-      carry_pool(match, lists[2].pairs, pool_prev, prev_used, pool, room, 3, touching);
+      carry_pool(match, lists[2].pairs, pool_slot_prev, pool, room, 3, touching);
       after += touching;
     }
   }

@@ -152,16 +152,37 @@ struct SqReuseSlots {
 };
 inline constexpr double kNearGap = 0.05;
 
+// The gap bound is kept in float at either precision (4 B an entry instead of 8): a lower bound
+// only needs to stay below the true gap, so it is rounded down, never to nearest. In the pair
+// kernel, without a branch (whether rounding went up is a coin toss the predictor loses): the
+// nearest float times (1 - 2^-23) is at least one float step below it, so below x. A double run
+// stores a bound 1.2e-7 of itself smaller than it could; a float run stores its bound unchanged.
+template <class Real>
+KOKKOS_INLINE_FUNCTION float gap_bound_store(Real x) {
+  if constexpr (sizeof(Real) <= sizeof(float)) {
+    return x > Real(0) ? float(x) : 0.0f;
+  } else {
+    const float f = float(x) * (1.0f - 1.1920929e-7f);
+    return x > Real(0) ? f : 0.0f;
+  }
+}
+// The same from a checkpoint: a value that a float holds exactly (every bound a run stored) is
+// read back unchanged, so a resumed run takes the steps the uninterrupted one did.
+inline float gap_bound_below(double x) {
+  if (!(x > 0)) return 0.0f;
+  const float f = float(x);
+  return double(f) > x ? f * (1.0f - 1.1920929e-7f) : f;
+}
+
 template <class Real, class Exec>
 struct SqSqPairEval {
   using mem = typename Exec::memory_space;
   SphereContact<Real, Exec> sphere;
   Kokkos::View<const Real* [4], mem> q;
-  Kokkos::View<Real* [1], mem> gap;       // per entry
+  Kokkos::View<float* [1], mem> gap;      // per entry (gap_bound_store)
   Kokkos::View<int*, mem> slot;           // per entry
   Kokkos::View<Real**, mem> pool;         // per slot: kSqReuse reals, kSqPoolWidth with contact reuse
-  Kokkos::View<int, mem> used;
-  int capacity;
+  SlotSource<mem> slots;                  // where a pair takes a new slot
   SqContactOptions<Real> opt;
   bool bounding_rule;
   bool separation_cache;
@@ -182,7 +203,7 @@ struct SqSqPairEval {
     int s = slot(k);
     if (norm2(rel) >= reach * reach) {
       if (s >= 0) release(k, s);
-      gap(k, 0) = Real(0);
+      gap(k, 0) = 0.0f;
       return out;
     }
     if (still_apart(o, j, k, si, sj)) return out;  // no solve
@@ -204,7 +225,7 @@ struct SqSqPairEval {
     Real t_low = Real(0);
     if (separation_cache && c.converged && !c.contact && c.scale > Real(1)) {
       t_low = c.scale - Real(1) - Real(10) * opt.tolerance;
-      gap(k, 0) = t_low > Real(0) ? Real(0.999) * t_low * rin : Real(0);
+      gap(k, 0) = gap_bound_store(Real(0.999) * t_low * rin);
     }
     const bool touching = c.contact && c.converged && c.overlap > Real(0);
     const bool keep = touching || !(t_low > Real(kNearGap));
@@ -214,7 +235,7 @@ struct SqSqPairEval {
       return out;
     }
     if (s < 0 && (c.iterations > 0 || c.converged || touching)) {
-      s = acquire_slot(used, capacity);
+      s = slots.acquire();
       if (s >= 0) { slot(k) = s; for (int m = 0; m < int(pool.extent(1)); ++m) pool(s, m) = Real(0); }
       else st.pool_overflow += 1;
     }
@@ -253,7 +274,7 @@ struct SqSqPairEval {
     const Real turn_i = si.turn_reach * norm(o.w);
     const Real turn_j = sj.turn_reach * norm(load3<Real>(sphere.omega, j));
     const Real left = g - Real(1.01) * sphere.dt * (norm(dv) + turn_i + turn_j);
-    gap(k, 0) = left > Real(0) ? left : Real(0);
+    gap(k, 0) = gap_bound_store(left);
     return left > Real(0);
   }
 

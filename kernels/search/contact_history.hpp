@@ -1,12 +1,15 @@
 // Per-pair contact state carried across neighbour-list rebuilds. What the values mean is the
 // force model's business; these kernels only move them.
 //
-//  - EntryState<W>: W reals per list entry (sphere–sphere and sphere–superquadric springs). Only
-//    touching pairs read or write it: a far pair leaves it alone once it is zero.
+//  - EntryState<W>: W reals per list entry (sphere–sphere and sphere–superquadric springs,
+//    superquadric gap bounds). Only touching pairs read or write a spring: a far pair leaves it
+//    alone once it is zero.
 //  - ContactPool<W>: W reals per *active* pair in a compact pool, reached through a slot per list
-//    entry (superquadric pairs: spring, warm start). A pair takes a slot when it first needs one;
-//    the pool is sized at each rebuild from what was carried, with room for new contacts, and
-//    a pair that finds it full is counted (the run then rebuilds with a larger pool).
+//    entry (superquadric pairs: spring, warm start). A pair takes a slot when it first needs one
+//    and keeps it across rebuilds: the values are held once (a carried pair's slot number moves
+//    to its new entry, nothing is copied), the slots nobody carried are handed out again first,
+//    and the pool grows at a rebuild when the free slots fall short of the room for new contacts.
+//    A pair that finds it full is counted (the run then rebuilds with a larger pool).
 //
 // Matching: a half list keeps each pair in the row of its smaller persistent id
 // (neighbor_list.hpp), so the new entry of a pair is found in the old row of the same particle,
@@ -17,6 +20,7 @@
 #include <Kokkos_Core.hpp>
 
 #include <cstdint>
+#include <utility>
 
 #include "kernels/search/neighbor_list.hpp"
 
@@ -29,23 +33,43 @@ struct EntryState {
   Kokkos::View<Real* [W], mem> values;  // per list entry
 };
 
+// Where a pair kernel takes a free slot: first the slots freed at the last rebuild, then fresh
+// ones from `top` up to the capacity; -1 when none is left (the caller counts that).
+template <class mem>
+struct SlotSource {
+  Kokkos::View<int, mem> used;  // slots handed out since the rebuild (may exceed what is free: overflow)
+  Kokkos::View<const int*, mem> free_slots;
+  int nfree = 0, top = 0, capacity = 0;
+  KOKKOS_INLINE_FUNCTION int acquire() const {
+    const int t = Kokkos::atomic_fetch_add(&used(), 1);
+    if (t < nfree) return free_slots(t);
+    const int s = top + (t - nfree);
+    return s < capacity ? s : -1;
+  }
+};
+
 template <class Real, int W, class Exec>
 struct ContactPool {
   using mem = typename Exec::memory_space;
   static constexpr int max_width = W;
   int width = W;                         // reals per slot in use (at most W): the model's choice
   Kokkos::View<int*, mem> slot;          // per list entry: index into values, -1 = none
-  Kokkos::View<Real**, mem> values;      // per slot: width reals
-  Kokkos::View<int, mem> used;           // slots handed out since the rebuild (may exceed capacity: overflow)
-  int capacity = 0;
+  Kokkos::View<Real**, mem> values;      // per slot: width reals (one generation)
+  Kokkos::View<int, mem> used;           // slots handed out since the rebuild
+  Kokkos::View<int*, mem> free_slots;    // slots below top that no pair held at the rebuild
+  Kokkos::View<unsigned char*, mem> held;  // rebuild scratch: which slots a carried pair holds
+  int nfree = 0;
+  int top = 0;       // slots from top up were never handed out
+  int capacity = 0;  // values.extent(0)
+  SlotSource<mem> source() const { return {used, free_slots, nfree, top, capacity}; }
+  // Slots ever handed out: those below top, and what the kernels took from top up.
+  int high_water() const {
+    int u = 0;
+    if (used.data() != nullptr) Kokkos::deep_copy(u, used);
+    const int fresh = u > nfree ? u - nfree : 0;
+    return top + fresh < capacity ? top + fresh : capacity;
+  }
 };
-
-// Takes a free slot of the pool, or -1 when it is full (the caller counts that).
-template <class SlotCounter>
-KOKKOS_INLINE_FUNCTION int acquire_slot(const SlotCounter& used, int capacity) {
-  const int s = Kokkos::atomic_fetch_add(&used(), 1);
-  return s < capacity ? s : -1;
-}
 
 // Where each particle's row was in the previous build: row_of_id(prev_id(r)) = r.
 template <class Exec, class IdView>
@@ -141,12 +165,12 @@ int count_live_entries(int npairs, const EntryState<Real, W, Exec>& s, int probe
   return live;
 }
 
-template <class Real, int W, class Exec>
-int count_live_slots(int npairs, const ContactPool<Real, W, Exec>& p, int probe) {
-  auto slot = p.slot;
-  auto v = p.values;
+// Entries (of npairs, through their slots) whose pool values have a nonzero value in [0, probe).
+template <class Real, class Exec>
+int count_live_slots(int npairs, const Kokkos::View<int*, typename Exec::memory_space>& slot,
+                     const Kokkos::View<Real**, typename Exec::memory_space>& v, int probe) {
   int live = 0;
-  if (npairs == 0 || slot.extent(0) == 0) return 0;
+  if (npairs == 0 || slot.extent(0) == 0 || v.extent(0) == 0) return 0;
   Kokkos::parallel_reduce(
       "tumbler::history_count_slots", Kokkos::RangePolicy<Exec>(0, npairs),
       KOKKOS_LAMBDA(int k, int& c) {
@@ -160,58 +184,80 @@ int count_live_slots(int npairs, const ContactPool<Real, W, Exec>& p, int probe)
   return live;
 }
 
-// Pool: a pair whose old slot holds any nonzero value gets a new slot with those values. The new
-// pool has room for `room` more pairs than were carried. Returns the carried pairs with a
-// nonzero value in [0, probe) (in `touching`) and all carried pairs (return value).
+// Pool: a pair whose old slot (prev_slot of its matched entry) holds any nonzero value keeps that
+// slot in its new entry; every other slot below the high-water mark becomes free. The pool then
+// has room for `room` more pairs (it grows, keeping its values, when the free slots and those
+// above the mark fall short). Returns the carried pairs with a nonzero value in [0, probe) (in
+// `touching`) and all carried pairs (return value).
 template <class Real, int W, class Exec>
-int carry_pool(const Kokkos::View<int*, typename Exec::memory_space>& match, int npairs, const ContactPool<Real, W, Exec>& prev,
-               int prev_used, ContactPool<Real, W, Exec>& next, int room, int probe, int& touching) {
+int carry_pool(const Kokkos::View<int*, typename Exec::memory_space>& match, int npairs,
+               const Kokkos::View<int*, typename Exec::memory_space>& prev_slot, ContactPool<Real, W, Exec>& pool, int room, int probe,
+               int& touching) {
   using mem = typename Exec::memory_space;
-  if (int(next.slot.extent(0)) < npairs)
-    next.slot = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "pool_slot"), npairs + npairs / 4 + 16);
-  if (next.used.data() == nullptr) next.used = Kokkos::View<int, mem>("pool_used");
-  // Every carried pair held a slot before, so prev_used bounds what is carried.
-  const int cap = (prev_used < npairs ? prev_used : npairs) + room;
-  const int width = next.width;
-  if (int(next.values.extent(0)) < cap || int(next.values.extent(1)) != width)
-    next.values = Kokkos::View<Real**, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "pool_values"), cap + cap / 4 + 16, width);
-  next.capacity = int(next.values.extent(0));
-  Kokkos::deep_copy(Exec(), next.used, 0);
-  auto ns = next.slot;
-  auto nv = next.values;
-  auto used = next.used;
-  auto os = prev.slot;
-  auto ov = prev.values;
-  const bool have_old = os.extent(0) > 0 && ov.extent(0) > 0;
-  const int old_width = int(ov.extent(1)) < width ? int(ov.extent(1)) : width;
-  const int capacity = next.capacity;
-  int carried_touching = 0;
+  const int width = pool.width;
+  if (pool.used.data() == nullptr) pool.used = Kokkos::View<int, mem>("pool_used");
+  int hw = pool.high_water();
+  if (int(pool.values.extent(1)) != width) { pool.values = Kokkos::View<Real**, mem>(); hw = 0; }  // a new layout: nothing to keep
+  const int capacity = int(pool.values.extent(0));
+  if (int(pool.slot.extent(0)) < npairs)
+    pool.slot = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "pool_slot"), npairs + npairs / 4 + 16);
+  if (int(pool.held.extent(0)) < hw) pool.held = Kokkos::View<unsigned char*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "pool_held"), hw + hw / 4 + 16);
+  auto held = pool.held;
+  Kokkos::parallel_for("tumbler::pool_clear_held", Kokkos::RangePolicy<Exec>(0, hw), KOKKOS_LAMBDA(int s) { held(s) = 0; });
+  auto ns = pool.slot;
+  auto os = prev_slot;
+  auto v = pool.values;
+  const bool have_old = hw > 0 && os.extent(0) > 0;
+  // Both counts in one sum: carried pairs in the low 32 bits, touching ones above.
+  std::int64_t counts = 0;
   Kokkos::parallel_reduce(
       "tumbler::history_carry_pool", Kokkos::RangePolicy<Exec>(0, npairs),
-      KOKKOS_LAMBDA(int k, int& c) {
+      KOKKOS_LAMBDA(int k, std::int64_t& c) {
         const int m = match(k);
         const int s_old = (have_old && m >= 0) ? os(m) : -1;
         int s_new = -1;
-        if (s_old >= 0) {
+        if (s_old >= 0 && s_old < hw) {
           bool any = false, live = false;
-          for (int w = 0; w < old_width; ++w) {
-            any = any || ov(s_old, w) != Real(0);
-            if (w < probe && ov(s_old, w) != Real(0)) live = true;
+          for (int w = 0; w < width; ++w) {
+            any = any || v(s_old, w) != Real(0);
+            if (w < probe && v(s_old, w) != Real(0)) live = true;
           }
           if (any) {
-            s_new = acquire_slot(used, capacity);  // never full: capacity >= carried
-            if (s_new >= 0) {
-              for (int w = 0; w < width; ++w) nv(s_new, w) = w < old_width ? ov(s_old, w) : Real(0);
-              if (live) c += 1;
-            }
+            s_new = s_old;
+            held(s_old) = 1;  // one old entry per slot, one new entry per old entry: no race
+            c += 1 + (live ? (std::int64_t(1) << 32) : 0);
           }
         }
         ns(k) = s_new;
       },
-      carried_touching);
-  touching = carried_touching;
-  int carried = 0;
-  Kokkos::deep_copy(carried, next.used);
+      counts);
+  const int carried = int(counts & 0xffffffff);
+  touching = int(counts >> 32);
+  // The free list: every slot below the mark that no carried pair holds, in slot order.
+  const int nfree = hw - carried;
+  if (int(pool.free_slots.extent(0)) < nfree)
+    pool.free_slots = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "pool_free"), nfree + nfree / 4 + 16);
+  auto fs = pool.free_slots;
+  Kokkos::parallel_scan(
+      "tumbler::pool_free_list", Kokkos::RangePolicy<Exec>(0, hw), KOKKOS_LAMBDA(int s, int& acc, bool final) {
+        if (held(s)) return;
+        if (final) fs(acc) = s;
+        acc += 1;
+      });
+  // Room: the free slots and those above the mark; grow (keeping the values) when they fall short.
+  const int need = hw + (room > nfree ? room - nfree : 0);
+  if (capacity < need) {
+    Kokkos::View<Real**, mem> bigger(Kokkos::view_alloc(Kokkos::WithoutInitializing, "pool_values"), need + need / 4 + 16, width);
+    if (hw > 0) {
+      const auto rows = std::make_pair(0, hw);
+      Kokkos::deep_copy(Exec(), Kokkos::subview(bigger, rows, Kokkos::ALL()), Kokkos::subview(pool.values, rows, Kokkos::ALL()));
+    }
+    pool.values = bigger;
+  }
+  pool.capacity = int(pool.values.extent(0));
+  pool.nfree = nfree;
+  pool.top = hw;
+  Kokkos::deep_copy(Exec(), pool.used, 0);
   return carried;
 }
 

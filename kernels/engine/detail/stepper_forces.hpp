@@ -24,7 +24,7 @@ void Simulation<Real, Exec, HasSQ>::pair_forces() {
     acc_.pairs(search_.lists[1], SphereSqPairEval<Real, Exec>{sc, p_.q, search_.spring[1].values, sq_options_, bounding}, p_.f, p_.torque,
                pair_stats_[1]);
     acc_.pairs(search_.lists[2],
-               SqSqPairEval<Real, Exec>{sc, p_.q, search_.gap.values, pool.slot, pool.values, pool.used, pool.capacity, sq_options_, bounding,
+               SqSqPairEval<Real, Exec>{sc, p_.q, search_.gap.values, pool.slot, pool.values, pool.source(), sq_options_, bounding,
                                         scene_.numerics.separation_cache, pool.width == kSqCompactWidth},
                p_.f, p_.torque, pair_stats_[2]);
   }

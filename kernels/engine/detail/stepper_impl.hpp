@@ -24,7 +24,7 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   search_.cell_size = Real(2) * dev_.max_bounding_radius + search_.skin;
   upload_walls(scene_, double(dev_.max_bounding_radius + search_.skin), dev_);
   sq_options_ = solver_options<Real>(scene_, tables_);
-  search_.pool.width = search_.pool_prev.width = contact_pool_width(scene_);
+  search_.pool.width = contact_pool_width(scene_);
   acc_.mode = scene_.numerics.accumulation;
   set_accumulation(acc_.mode);
   configure_pair_policy(scene_, acc_);

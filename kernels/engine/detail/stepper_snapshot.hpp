@@ -85,7 +85,7 @@ void Simulation<Real, Exec, HasSQ>::export_pair_history(const std::vector<std::i
   typename Kokkos::View<Real* [3], mem>::HostMirror hs[2];
   for (int ty = 0; ty < (HasSQ ? 2 : 1); ++ty)
     if (lists[ty].n > 0) hs[ty] = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.spring[ty].values);
-  typename Kokkos::View<Real* [1], mem>::HostMirror hg;
+  typename Kokkos::View<float* [1], mem>::HostMirror hg;
   typename Kokkos::View<int*, mem>::HostMirror hslot;
   typename Kokkos::View<Real**, mem>::HostMirror hpool;
   if constexpr (HasSQ) {
@@ -198,18 +198,18 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
     } else if constexpr (HasSQ) {
       auto& gap = search_.gap;
       auto& pool = search_.pool;
-      gap.values = Kokkos::View<Real* [1], mem>("entry_state", np + np / 4 + 16);
+      gap.values = Kokkos::View<float* [1], mem>("gap_bound", np + np / 4 + 16);
       pool.slot = Kokkos::View<int*, mem>("pool_slot", np + np / 4 + 16);
       auto hg = Kokkos::create_mirror_view(gap.values);
       auto hslot = Kokkos::create_mirror_view(pool.slot);
-      std::fill_n(hg.data(), hg.span(), Real(0));
+      std::fill_n(hg.data(), hg.span(), 0.0f);
       std::fill_n(hslot.data(), hslot.span(), -1);
       std::vector<std::array<Real, kSqPoolWidth>> live;
       for (int i = 0; i < ni; ++i)
         for (int k = off(i); k < off(i + 1); ++k) {
           auto it = lookup.find({id[std::size_t(i)], id[std::size_t(nb(k))]});
           if (it == lookup.end()) continue;
-          hg(k, 0) = value(it->second, kSqGapSlot);
+          hg(k, 0) = gap_bound_below(value(it->second, kSqGapSlot));
           std::array<Real, kSqPoolWidth> a{};
           bool any = false;
           for (int c = 0; c < pool.width; ++c) {
@@ -223,6 +223,8 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
       const int cap = int(live.size()) + l.pairs / 8 + 64 + search_.pool_boost;
       pool.values = Kokkos::View<Real**, mem>("pool_values", std::size_t(cap + cap / 4 + 16), std::size_t(pool.width));
       pool.capacity = int(pool.values.extent(0));
+      pool.top = int(live.size());  // slots [0, top) held, none free
+      pool.nfree = 0;
       auto hp = Kokkos::create_mirror_view(pool.values);
       std::fill_n(hp.data(), hp.span(), Real(0));
       for (std::size_t m = 0; m < live.size(); ++m)
@@ -231,7 +233,7 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
       Kokkos::deep_copy(pool.values, hp);
       Kokkos::deep_copy(gap.values, hg);
       Kokkos::deep_copy(pool.slot, hslot);
-      Kokkos::deep_copy(pool.used, int(live.size()));
+      Kokkos::deep_copy(pool.used, 0);
     }
   }
   auto wh = Kokkos::create_mirror_view(wall_history_);
