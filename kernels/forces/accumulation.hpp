@@ -214,7 +214,8 @@ struct ForceAccumulator {
   // (plain adds on Serial). A full list falls back to rows, which keeps its fixed order.
   template <class Eval>
   void pairs(const NeighborList<Exec>& nl, const Eval& eval, const Vec3View& f, const Vec3View& t, const StatsView& out) {
-    if (mode == Accumulation::Full) { rows(nl, eval, f, t, out); return; }
+    // A list built without entry owners (row kernels only) is evaluated by rows too.
+    if (mode == Accumulation::Full || (nl.pairs > 0 && nl.owner.data() == nullptr)) { rows(nl, eval, f, t, out); return; }
     if (nl.pairs == 0) { Kokkos::deep_copy(Exec(), out, Stats{}); return; }
     if constexpr (exec_is_serial<Exec>()) launch_entries(nl, eval, PlainSink<Real, Exec>{f, t}, out);
     else launch_entries(nl, eval, AtomicSink<Real, Exec>{f, t}, out);
