@@ -58,12 +58,48 @@ add_library(tumbler_warnings INTERFACE)
 target_compile_options(tumbler_warnings INTERFACE
   $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-Wall -Wextra>)
 
+# The host's own instruction set by default (on this project's machines AVX2 and FMA; measured
+# +13% on the 5k-ellipsoid drum, docs/performance.md), as a build from source for the machine it
+# runs on; "generic" for a binary that must run on any CPU of the architecture. Builds for a
+# device (CUDA, HIP, SYCL) stay generic on the host: they are made to run on another machine.
+# Host builds never contract a*b+c into a fused multiply-add behind the code's back: the same
+# expression then rounds the same way wherever it is inlined, so the kernels that promise the
+# same bits on Serial (a team row against a range row, a split run against a whole one) keep
+# that promise on every instruction set (and contraction measured no faster here).
+set(TUMBLER_ARCH "native" CACHE STRING "Host instruction set: native (-march=native) or generic")
+set_property(CACHE TUMBLER_ARCH PROPERTY STRINGS native generic)
+if(NOT TUMBLER_ARCH MATCHES "^(native|generic)$")
+  message(FATAL_ERROR "TUMBLER_ARCH is '${TUMBLER_ARCH}': use native (-march=native, the default) or generic")
+endif()
+set(TUMBLER_ARCH_FLAGS "")
+if(TUMBLER_ARCH STREQUAL "native" AND NOT CMAKE_CROSSCOMPILING AND NOT Kokkos_DEVICES MATCHES "CUDA|HIP|SYCL|OPENMPTARGET|OPENACC")
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native TUMBLER_HAS_MARCH_NATIVE)
+  if(TUMBLER_HAS_MARCH_NATIVE)
+    set(TUMBLER_ARCH_FLAGS "-march=native")
+  else()
+    message(STATUS "TUMBLER_ARCH=native: the compiler takes no -march=native; building generic")
+  endif()
+endif()
+if(TUMBLER_ARCH_FLAGS)
+  set(TUMBLER_ARCH_DESCRIPTION "native (${TUMBLER_ARCH_FLAGS})")
+else()
+  set(TUMBLER_ARCH_DESCRIPTION "generic")
+endif()
+if(NOT Kokkos_DEVICES MATCHES "CUDA|HIP|SYCL|OPENMPTARGET|OPENACC" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  list(APPEND TUMBLER_ARCH_FLAGS -ffp-contract=off)
+endif()
+message(STATUS "Host instruction set: ${TUMBLER_ARCH_DESCRIPTION}")
+
 configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/core/version.hpp @ONLY)
 
 # Layers, dependencies one way: apps -> analysis/io -> kernels -> shapes -> core.
 add_library(tumbler_core INTERFACE)
 target_include_directories(tumbler_core INTERFACE ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(tumbler_core INTERFACE Kokkos::kokkos)
+if(TUMBLER_ARCH_FLAGS)
+  target_compile_options(tumbler_core INTERFACE $<$<COMPILE_LANGUAGE:CXX>:${TUMBLER_ARCH_FLAGS}>)
+endif()
 
 add_library(tumbler_shapes INTERFACE)
 target_link_libraries(tumbler_shapes INTERFACE tumbler_core)

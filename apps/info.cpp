@@ -26,6 +26,7 @@ int cmd_info() {
   fmt::print("openmp threads: {}\n", concurrency<Kokkos::OpenMP>());
 #endif
   fmt::print("precisions: double float\n");
+  fmt::print("host instruction set: {}\n", TUMBLER_HOST_ARCH);
 #ifdef TUMBLER_SPHERES_ONLY
   fmt::print("shapes: sphere (built with -DTUMBLER_SUPERQUADRICS=OFF)\n");
 #else
