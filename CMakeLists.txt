@@ -58,7 +58,7 @@ add_library(tumbler_warnings INTERFACE)
 target_compile_options(tumbler_warnings INTERFACE
   $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-Wall -Wextra>)
 
-# The host's own instruction set by default (on this project's machines AVX2 and FMA; measured
+# The host's own instruction set by default (on this project's machines AVX2, FMA and AVX-512; measured
 # +13% on the 5k-ellipsoid drum, docs/performance.md), as a build from source for the machine it
 # runs on; "generic" for a binary that must run on any CPU of the architecture. Builds for a
 # device (CUDA, HIP, SYCL) stay generic on the host: they are made to run on another machine.
@@ -71,23 +71,25 @@ set_property(CACHE TUMBLER_ARCH PROPERTY STRINGS native generic)
 if(NOT TUMBLER_ARCH MATCHES "^(native|generic)$")
   message(FATAL_ERROR "TUMBLER_ARCH is '${TUMBLER_ARCH}': use native (-march=native, the default) or generic")
 endif()
-set(TUMBLER_ARCH_FLAGS "")
+set(TUMBLER_HOST_FLAGS "")
 if(TUMBLER_ARCH STREQUAL "native" AND NOT CMAKE_CROSSCOMPILING AND NOT Kokkos_DEVICES MATCHES "CUDA|HIP|SYCL|OPENMPTARGET|OPENACC")
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native TUMBLER_HAS_MARCH_NATIVE)
   if(TUMBLER_HAS_MARCH_NATIVE)
-    set(TUMBLER_ARCH_FLAGS "-march=native")
+    set(TUMBLER_HOST_FLAGS "-march=native")
   else()
     message(STATUS "TUMBLER_ARCH=native: the compiler takes no -march=native; building generic")
   endif()
 endif()
-if(TUMBLER_ARCH_FLAGS)
-  set(TUMBLER_ARCH_DESCRIPTION "native (${TUMBLER_ARCH_FLAGS})")
+if(TUMBLER_HOST_FLAGS)
+  set(TUMBLER_ARCH_DESCRIPTION "native (${TUMBLER_HOST_FLAGS})")
 else()
   set(TUMBLER_ARCH_DESCRIPTION "generic")
 endif()
+# Nor do they set errno from the math library (no kernel reads it): a square root is then one
+# instruction, without a test and a library call behind it, and loops holding one can vectorise.
 if(NOT Kokkos_DEVICES MATCHES "CUDA|HIP|SYCL|OPENMPTARGET|OPENACC" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  list(APPEND TUMBLER_ARCH_FLAGS -ffp-contract=off)
+  list(APPEND TUMBLER_HOST_FLAGS -ffp-contract=off -fno-math-errno)
 endif()
 message(STATUS "Host instruction set: ${TUMBLER_ARCH_DESCRIPTION}")
 
@@ -97,8 +99,8 @@ configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/core/version.hp
 add_library(tumbler_core INTERFACE)
 target_include_directories(tumbler_core INTERFACE ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(tumbler_core INTERFACE Kokkos::kokkos)
-if(TUMBLER_ARCH_FLAGS)
-  target_compile_options(tumbler_core INTERFACE $<$<COMPILE_LANGUAGE:CXX>:${TUMBLER_ARCH_FLAGS}>)
+if(TUMBLER_HOST_FLAGS)
+  target_compile_options(tumbler_core INTERFACE $<$<COMPILE_LANGUAGE:CXX>:${TUMBLER_HOST_FLAGS}>)
 endif()
 
 add_library(tumbler_shapes INTERFACE)

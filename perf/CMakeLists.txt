@@ -13,6 +13,12 @@ if(TUMBLER_SUPERQUADRICS)
   # One superquadric solve alone: cost (time, or callgrind instruction counts) and accuracy per shortcut.
   add_executable(bench_sq_solve bench_sq_solve.cpp)
   target_link_libraries(bench_sq_solve PRIVATE tumbler_kernels tumbler_warnings)
+  # The ellipsoid solve over SIMD lanes (W pairs at a time) against one pair at a time.
+  add_executable(bench_ellipsoid_lanes bench_ellipsoid_lanes.cpp)
+  target_link_libraries(bench_ellipsoid_lanes PRIVATE tumbler_kernels tumbler_warnings)
+  if(OpenMP_CXX_FOUND)
+    target_compile_options(bench_ellipsoid_lanes PRIVATE -fopenmp-simd)
+  endif()
   # The error of superquadric contact reuse against solving every step, on a settled bed.
   add_executable(bench_contact_reuse bench_contact_reuse.cpp)
   target_link_libraries(bench_contact_reuse PRIVATE tumbler_kernels tumbler_io tumbler_warnings)
