@@ -85,16 +85,18 @@ MemoryEstimate memory_estimate(const Scene& s, std::int64_t particles, int threa
     sq_fraction = n_all > 0 ? double(n_sq) / double(n_all) : 1.0;
   }
   // Per particle: x, v, omega, f, torque, the build positions and q (22 reals), id and species;
-  // the wall springs (9 reals) and the sort's scratch rows (16 reals, an id, a species); the
-  // guard's host copy of the state (13 reals, an id, a species); force copies per thread (6 reals).
-  double bytes = 22 * real + 12 + 9 * real + 16 * real + 12 + 13 * real + 12 + 6 * real * double(threads);
-  // Lists: two generations with 25% room; an entry is a partner and an owner index, plus a spring
-  // (sphere lists) or a gap bound and a pool slot (superquadric pairs).
-  const double room = 2 * 1.25;
-  bytes += (1 - sq_fraction) * 4 * room * (8 + 3 * real);
+  // the wall springs (9 reals); the reorder's scratch (three doubles and an id); the guard's host
+  // copy of the state (13 reals, an id, a species); force copies per thread (6 reals).
+  double bytes = 22 * real + 12 + 9 * real + 3 * 8 + 8 + 13 * real + 12 + 6 * real * double(threads);
+  // Lists with 25% room. A sphere entry: its partner and its spring, both in two generations (the
+  // previous list is kept for the history carry).
+  const double room = 1.25;
+  bytes += (1 - sq_fraction) * 4 * room * 2 * (4 + 3 * real);
   if (superquadrics) {
+    // A superquadric entry: its partner, gap bound (a float) and pool slot in two generations, its
+    // owner in one; the pool's values once (a carried pair keeps its slot).
     const int width = contact_pool_width(s);
-    bytes += sq_fraction * 10 * room * (8 + real + 4);
+    bytes += sq_fraction * 10 * room * (2 * (4 + 4 + 4) + 4);
     bytes += sq_fraction * 4.25 * room * width * real;  // ~3 pairs a particle touching or near, and the room
   }
   return {bytes, bytes * double(particles)};
