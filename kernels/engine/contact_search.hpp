@@ -89,7 +89,7 @@ struct ContactSearch {
     // owners are not needed, so one owner array serves every build.
     for (int t = 0; t < kTypes; ++t) {
       std::swap(lists[t], lists_prev[t]);
-      std::swap(lists[t].owner, lists_prev[t].owner);
+      lists[t].owner = lists_prev[t].owner;
       lists_prev[t].owner = Kokkos::View<int*, mem>();
     }
     build_lists(p.x, p.id, p.species, sp, n, half);

@@ -25,11 +25,7 @@ template <class V>
 void ensure_rows(V& v, std::size_t n, const char* label) {
   if (v.extent(0) < n) v = V(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)), n);
 }
-template <class V>
-KOKKOS_INLINE_FUNCTION auto column_of(const V& v, int i, int c) {
-  if constexpr (unsigned(V::rank) == 1u) return v(i);
-  else return v(i, c);
-}
+// Element (i, c) of a one- or two-column-indexed array (a rank-1 array has one column).
 template <class V>
 KOKKOS_INLINE_FUNCTION auto& column_ref(const V& v, int i, int c) {
   if constexpr (unsigned(V::rank) == 1u) return v(i);
@@ -62,7 +58,7 @@ void permute_rows(V& v, S& scratch, const Perm& perm, int n) {
       const int nc = cols - c0 < 3 ? cols - c0 : 3;
       Kokkos::parallel_for("tumbler::permute_gather", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
         const int s = perm(i);
-        for (int c = 0; c < nc; ++c) tmp(i, c) = double(column_of(src, s, c0 + c));
+        for (int c = 0; c < nc; ++c) tmp(i, c) = double(column_ref(src, s, c0 + c));
       });
       Kokkos::parallel_for("tumbler::permute_back", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
         for (int c = 0; c < nc; ++c) column_ref(src, i, c0 + c) = T(tmp(i, c));

@@ -157,12 +157,13 @@ inline constexpr double kNearGap = 0.05;
 // kernel, without a branch (whether rounding went up is a coin toss the predictor loses): the
 // nearest float times (1 - 2^-23) is at least one float step below it, so below x. A double run
 // stores a bound 1.2e-7 of itself smaller than it could; a float run stores its bound unchanged.
+inline constexpr float kOneFloatStepDown = 1.0f - 1.1920929e-7f;  // 1 - 2^-23
 template <class Real>
 KOKKOS_INLINE_FUNCTION float gap_bound_store(Real x) {
   if constexpr (sizeof(Real) <= sizeof(float)) {
     return x > Real(0) ? float(x) : 0.0f;
   } else {
-    const float f = float(x) * (1.0f - 1.1920929e-7f);
+    const float f = float(x) * kOneFloatStepDown;
     return x > Real(0) ? f : 0.0f;
   }
 }
@@ -171,7 +172,7 @@ KOKKOS_INLINE_FUNCTION float gap_bound_store(Real x) {
 inline float gap_bound_below(double x) {
   if (!(x > 0)) return 0.0f;
   const float f = float(x);
-  return double(f) > x ? f * (1.0f - 1.1920929e-7f) : f;
+  return double(f) > x ? f * kOneFloatStepDown : f;
 }
 
 template <class Real, class Exec>

@@ -62,6 +62,14 @@ struct ContactPool {
   int top = 0;       // slots from top up were never handed out
   int capacity = 0;  // values.extent(0)
   SlotSource<mem> source() const { return {used, free_slots, nfree, top, capacity}; }
+  // After values was filled from scratch with n pairs in slots [0, n): none free, none taken.
+  void hold_first(int n) {
+    if (used.data() == nullptr) used = Kokkos::View<int, mem>("pool_used");
+    Kokkos::deep_copy(used, 0);
+    capacity = int(values.extent(0));
+    top = n;
+    nfree = 0;
+  }
   // Slots ever handed out: those below top, and what the kernels took from top up.
   int high_water() const {
     int u = 0;

@@ -222,18 +222,14 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
         }
       const int cap = int(live.size()) + l.pairs / 8 + 64 + search_.pool_boost;
       pool.values = Kokkos::View<Real**, mem>("pool_values", std::size_t(cap + cap / 4 + 16), std::size_t(pool.width));
-      pool.capacity = int(pool.values.extent(0));
-      pool.top = int(live.size());  // slots [0, top) held, none free
-      pool.nfree = 0;
       auto hp = Kokkos::create_mirror_view(pool.values);
       std::fill_n(hp.data(), hp.span(), Real(0));
       for (std::size_t m = 0; m < live.size(); ++m)
         for (int c = 0; c < pool.width; ++c) hp(m, c) = live[m][std::size_t(c)];
-      if (pool.used.data() == nullptr) pool.used = Kokkos::View<int, mem>("pool_used");
       Kokkos::deep_copy(pool.values, hp);
       Kokkos::deep_copy(gap.values, hg);
       Kokkos::deep_copy(pool.slot, hslot);
-      Kokkos::deep_copy(pool.used, 0);
+      pool.hold_first(int(live.size()));
     }
   }
   auto wh = Kokkos::create_mirror_view(wall_history_);
