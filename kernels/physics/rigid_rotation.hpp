@@ -18,14 +18,18 @@ KOKKOS_INLINE_FUNCTION Vec3<Real> world_to_body_inertia_apply(const Quat<Real>& 
 namespace detail {
 // sin and cos of a half angle x. A step's rotation is small (omega dt ~ 1e-3 rad), where the Taylor
 // polynomials to x^7 and x^8 are exact to rounding: for |x| < 0.03 the first neglected terms are
-// x^9/9! < 6e-20 and x^10/10! < 2e-22, far below half an ulp of sin x and cos x. Larger angles
-// take the library functions.
+// x^9/9! < 6e-20 and x^10/10! < 2e-22, far below half an ulp of sin x and cos x. Horner's form
+// with the reciprocal factorials as constants: multiplications only (a division by 6 is not a
+// multiplication by 1/6 to the compiler, and the seven divisions of the nested form were most of
+// the free-rotor step). Larger angles take the library functions.
 template <class Real>
 KOKKOS_FORCEINLINE_FUNCTION void half_angle_sincos(Real x, Real& s, Real& c) {
   if (tabs(x) < Real(0.03)) {
     const Real x2 = x * x;
-    s = x * (Real(1) - x2 / Real(6) * (Real(1) - x2 / Real(20) * (Real(1) - x2 / Real(42))));
-    c = Real(1) - x2 / Real(2) * (Real(1) - x2 / Real(12) * (Real(1) - x2 / Real(30) * (Real(1) - x2 / Real(56))));
+    constexpr Real s3 = Real(-1.0 / 6), s5 = Real(1.0 / 120), s7 = Real(-1.0 / 5040);
+    constexpr Real c2 = Real(-0.5), c4 = Real(1.0 / 24), c6 = Real(-1.0 / 720), c8 = Real(1.0 / 40320);
+    s = x + x * (x2 * (s3 + x2 * (s5 + x2 * s7)));
+    c = Real(1) + x2 * (c2 + x2 * (c4 + x2 * (c6 + x2 * c8)));
   } else {
     s = kmath::sin(x);
     c = kmath::cos(x);
