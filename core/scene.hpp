@@ -135,6 +135,7 @@ struct NumericsSpec {
   PairPolicy pair_policy = PairPolicy::Range;  // a benchmark choice (perf/bench_drum --pair-policy)
   int team_size = 0;                // Team: rows per team; 0 = the backend's default (CUDA 32, host 1)
   int vector_length = 0;            // Team: lanes per row, a power of 2 up to 32; 0 = default (CUDA 4, host 1)
+  int solve_lanes = 0;              // ellipsoid solves side by side (host): 4, 8, 16; 1 = one at a time; 0 = default (host 16, device 1)
   DampingForm damping = DampingForm::Liggghts;
   double newton_tolerance = 1e-8;   // superquadric contact: normal and surface mismatch (relative)
   int newton_max_iterations = 16;

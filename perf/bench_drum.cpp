@@ -2,9 +2,12 @@
 // JSON object with particle-steps per second, per backend, thread count and precision.
 //   bench_drum SCENE [--settle-steps S] [--steps N] [--backend serial|openmp|cuda] [--float]
 //              [--accumulation A] [--pair-policy range|team [--team-size T] [--vector-length V]]
-//              [--save CKPT | --resume CKPT [--tile K]]
+//              [--solve-lanes W] [--save CKPT | --resume CKPT [--tile K]]
 // --pair-policy team: the row kernels on a team policy, T rows per team, V vector lanes per row
 // (kernels/forces/accumulation.hpp; 0 = the backend's default), for measuring the GPU's choices.
+// --solve-lanes W: ellipsoid solves W side by side on host backends (4, 8, 16; 1 one at a time;
+// 0 the default, 16).
+// --save with --resume writes the state after the timed steps (for comparing two builds bit by bit).
 // --tile K replicates the resumed bed K times along the drum axis in a drum K times as long: a
 // settled bed of any size without settling it (scaling runs; contact springs start at zero).
 // memory_bytes_per_particle: growth of the resident set from before the engine was made to the
@@ -117,7 +120,7 @@ int main(int argc, char** argv) {
   long settle = 20000, steps = 2000;
   bool use_float = false;
   std::string acc, save, resume, policy;
-  int tile = 1, team_size = 0, vector_length = 0;
+  int tile = 1, team_size = 0, vector_length = 0, solve_lanes = 0;
   for (int k = 2; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&] { return k + 1 < argc ? std::string(argv[++k]) : std::string(); };
@@ -126,12 +129,13 @@ int main(int argc, char** argv) {
     else if (a == "--backend") backend = next();
     else if (a == "--float") use_float = true;
     else if (a == "--accumulation") acc = next();
-    else if (a == "--save") save = next();      // write the settled state here
+    else if (a == "--save") save = next();      // write the settled state here (with --resume: the state after the timed steps)
     else if (a == "--resume") resume = next();  // start from a saved settled state
     else if (a == "--tile") tile = std::atoi(next().c_str());
     else if (a == "--pair-policy") policy = next();
     else if (a == "--team-size") team_size = std::atoi(next().c_str());
     else if (a == "--vector-length") vector_length = std::atoi(next().c_str());
+    else if (a == "--solve-lanes") solve_lanes = std::atoi(next().c_str());
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
   tumbler::initialize_kokkos(-1);
@@ -147,6 +151,7 @@ int main(int argc, char** argv) {
     else if (!policy.empty() && policy != "range") throw tumbler::Error("--pair-policy", "'" + policy + "' is not a policy", "range or team");
     s.numerics.team_size = team_size;
     s.numerics.vector_length = vector_length;
+    s.numerics.solve_lanes = solve_lanes;
     if (tile < 1 || (tile > 1 && resume.empty())) throw tumbler::Error("--tile", "K = " + std::to_string(tile), "K >= 1, with --resume");
     tumbler::RunState start;
     if (!resume.empty()) {
@@ -173,16 +178,17 @@ int main(int argc, char** argv) {
     e->advance(steps);
     Kokkos::fence();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!resume.empty() && !save.empty()) tumbler::io::write_checkpoint(save, e->state());
     const auto& r = e->report();
     const double rate = double(steps) * double(e->size()) / wall;
     std::printf(
         "{\"scene\": \"%s\", \"particles\": %zu, \"backend\": \"%s\", \"threads\": %d, \"precision\": \"%s\", "
-        "\"accumulation\": \"%s\", \"pair_policy\": \"%s\", \"team_size\": %d, \"vector_length\": %d, \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"contacts\": %d, "
+        "\"accumulation\": \"%s\", \"pair_policy\": \"%s\", \"team_size\": %d, \"vector_length\": %d, \"solve_lanes\": %d, \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"contacts\": %d, "
         "\"wall_contacts\": %d, \"rebuilds\": %lld, \"neighbor_pairs\": %lld, \"newton_solves\": %lld, \"newton_iterations\": %lld, "
         "\"newton_fallbacks\": %lld, \"memory_bytes_per_particle\": %.0f, \"device_memory_bytes_per_particle\": %.0f, "
         "\"engine_bytes_per_particle\": %.0f}\n",
         scene_path.c_str(), e->size(), e->backend().c_str(), Kokkos::DefaultHostExecutionSpace().concurrency(),
-        e->precision().c_str(), e->accumulation().c_str(), policy == "team" ? "team" : "range", team_size, vector_length, steps, wall, rate, r.contacts, r.wall_contacts,
+        e->precision().c_str(), e->accumulation().c_str(), policy == "team" ? "team" : "range", team_size, vector_length, solve_lanes, steps, wall, rate, r.contacts, r.wall_contacts,
         (long long)(r.rebuilds - rb), (long long)r.neighbor_pairs, (long long)r.newton_solves, (long long)r.newton_iterations,
         (long long)r.newton_fallbacks, (max_rss_bytes() - rss0) / double(std::max<std::size_t>(e->size(), 1)),
         (device_used_bytes() - dev0) / double(std::max<std::size_t>(e->size(), 1)),

@@ -158,9 +158,14 @@ void configure_pair_policy(const Scene& scene, ForceAccumulator<Real, Exec>& acc
   if (exec_is_device<Exec>() && threads > 1024)
     throw Error(scene.source_path + " [numerics]", "team size x vector length = " + std::to_string(threads) + " threads",
                 "at most 1024 threads a team");
+  const int lanes = nm.solve_lanes;
+  if (!(lanes == 0 || lanes == 1 || lanes == 4 || lanes == 8 || lanes == 16))
+    throw Error(scene.source_path + " [numerics].solve_lanes", "solve lanes " + std::to_string(lanes) + " is not 0, 1, 4, 8 or 16",
+                "0 (the backend's default), 1 (one solve at a time), 4, 8 or 16");
   acc.policy = nm.pair_policy;
   acc.team_size = nm.team_size;
   acc.vector_length = vl;
+  acc.solve_lanes = lanes;
 }
 
 }  // namespace tumbler

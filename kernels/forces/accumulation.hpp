@@ -6,7 +6,9 @@
 //   rows, team — rows of a team (team_size of them), each row's partners over vector lanes and
 //                the row's force reduced across them (HalfAtomic and Full);
 //   pairs      — one thread per list entry: the superquadric narrow phase, whose cost per pair is
-//                large and uneven, so rows of different length must not hold a thread each.
+//                large and uneven, so rows of different length must not hold a thread each;
+//                on host backends a thread takes a chunk of entries and solves their ellipsoid
+//                pairs in batches across SIMD lanes (BatchedEntryPass).
 // Accumulation modes (Accumulation in core/scene.hpp) and their sinks:
 //   HalfAtomic  — half list; PlainSink on Serial, AtomicSink elsewhere;
 //   HalfScatter — half list rows; CopiesSink on OpenMP (per-thread copies, summed and cleared by
@@ -19,6 +21,8 @@
 #pragma once
 
 #include <Kokkos_Core.hpp>
+
+#include <type_traits>
 
 #include "core/exec_traits.hpp"
 #include "core/scene.hpp"
@@ -145,6 +149,51 @@ struct EntryPass {
   }
 };
 
+// The entry loop with a batched narrow phase (host backends): entries in chunks of kChunk; an
+// entry that needs an ellipsoid solve waits in a batch of W lanes (Eval::stage), a full batch is
+// solved side by side (Eval::solve, Eval::finish), and the chunk's forces go through the sink in
+// entry order, so the sums are those of EntryPass to the bit.
+template <class Eval, class = void>
+struct HasBatchedSolve : std::false_type {};
+template <class Eval>
+struct HasBatchedSolve<Eval, std::void_t<typename Eval::template Batch<4>>> : std::true_type {};
+
+template <class Real, class Exec, class Eval, class Sink, int W>
+struct BatchedEntryPass {
+  static constexpr int kChunk = 4 * W;
+  Kokkos::View<const int*, typename Exec::memory_space> owner, neighbors;
+  Eval eval;
+  Sink sink;
+  int npairs;
+  KOKKOS_INLINE_FUNCTION void operator()(int c, ContactStats<Real>& s) const {
+    const int b = c * kChunk, e = b + kChunk < npairs ? b + kChunk : npairs;
+    PairForce<Real> res[kChunk];
+    int entry_of[W];
+    typename Eval::template Batch<W> batch;
+    auto flush = [&]() {
+      eval.solve(batch);
+      for (int q = 0; q < batch.n; ++q) res[entry_of[q]] = eval.finish(batch, q, s);
+      batch.n = 0;
+    };
+    for (int k = b; k < e; ++k) {
+      const int i = owner(k), j = neighbors(k);
+      if (eval.stage(eval.row(i), i, j, k, s, res[k - b], batch)) continue;
+      entry_of[batch.n - 1] = k - b;
+      if (batch.n == W) flush();
+    }
+    if (batch.n > 0) flush();
+    for (int k = b; k < e; ++k) {
+      const PairForce<Real>& r = res[k - b];
+      if (!r.touching) continue;
+      const int i = owner(k), j = neighbors(k);
+      typename Sink::Row none{};
+      sink.owner(none, i, r.force_i, r.torque_i);
+      sink.partner(none, j, r);
+      s.add_contact(r, i);
+    }
+  }
+};
+
 }  // namespace detail
 
 template <class Real, class Exec>
@@ -168,6 +217,10 @@ struct ForceAccumulator {
 
   PairPolicy policy = PairPolicy::Range;
   int team_size = 0, vector_length = 0;  // Team: 0 = the backend's default
+  // Ellipsoid solves side by side in the entry loop (host backends): lanes a batch, 4, 8 or 16;
+  // 1 solves one at a time; 0 is the default (16 on host backends, 1 on a device).
+  int solve_lanes = 0;
+  int batch_lanes() const { return exec_is_device<Exec>() ? 1 : (solve_lanes > 0 ? solve_lanes : 16); }
 
   bool wants_full_list() const { return mode == Accumulation::Full; }
   int rows_per_team() const { return team_size > 0 ? team_size : (exec_is_device<Exec>() ? 32 : 1); }
@@ -223,6 +276,27 @@ struct ForceAccumulator {
 
  private:
   template <class Eval, class Sink>
+  void launch_entries(const NeighborList<Exec>& nl, const Eval& eval, const Sink& sink, const StatsView& out) {
+    if constexpr (detail::HasBatchedSolve<Eval>::value && !exec_is_device<Exec>()) {
+      switch (batch_lanes()) {
+        case 4: return launch_batched<4>(nl, eval, sink, out);
+        case 8: return launch_batched<8>(nl, eval, sink, out);
+        case 16: return launch_batched<16>(nl, eval, sink, out);
+        default: break;
+      }
+    }
+    Kokkos::parallel_reduce("tumbler::pairs_parallel", RangePolicy(0, nl.pairs),
+                            detail::EntryPass<Real, Exec, Eval, Sink>{nl.owner, nl.neighbors, eval, sink}, Kokkos::Sum<Stats, mem>(out));
+  }
+  template <int W, class Eval, class Sink>
+  void launch_batched(const NeighborList<Exec>& nl, const Eval& eval, const Sink& sink, const StatsView& out) {
+    using Pass = detail::BatchedEntryPass<Real, Exec, Eval, Sink, W>;
+    const int chunks = (nl.pairs + Pass::kChunk - 1) / Pass::kChunk;
+    Kokkos::parallel_reduce("tumbler::pairs_batched", RangePolicy(0, chunks), Pass{nl.owner, nl.neighbors, eval, sink, nl.pairs},
+                            Kokkos::Sum<Stats, mem>(out));
+  }
+
+  template <class Eval, class Sink>
   void launch_rows(const char* label, const NeighborList<Exec>& nl, const Eval& eval, const Sink& sink, const StatsView& out) {
     Kokkos::parallel_reduce(label, RangePolicy(0, nl.n), detail::RowPass<Real, Exec, Eval, Sink>{nl.offsets, nl.neighbors, eval, sink},
                             Kokkos::Sum<Stats, mem>(out));
@@ -233,11 +307,6 @@ struct ForceAccumulator {
     const int ts = rows_per_team(), vl = lanes_per_row();
     Kokkos::parallel_reduce("tumbler::pairs_rows_team", typename Pass::Policy((nl.n + ts - 1) / ts, ts, vl),
                             Pass{nl.offsets, nl.neighbors, eval, sink, nl.n, ts}, Kokkos::Sum<Stats, mem>(out));
-  }
-  template <class Eval, class Sink>
-  void launch_entries(const NeighborList<Exec>& nl, const Eval& eval, const Sink& sink, const StatsView& out) {
-    Kokkos::parallel_reduce("tumbler::pairs_parallel", RangePolicy(0, nl.pairs),
-                            detail::EntryPass<Real, Exec, Eval, Sink>{nl.owner, nl.neighbors, eval, sink}, Kokkos::Sum<Stats, mem>(out));
   }
 };
 

@@ -195,31 +195,62 @@ struct SqSqPairEval {
   }
 
   KOKKOS_INLINE_FUNCTION OwnerData<Real> row(int i) const { return sphere.owner(i); }
+
+  // An entry between its separation tests and its force: what the narrow phase and back() need.
+  struct Pending {
+    int i, j, k, s;
+    Vec3<Real> rel;  // x_j - x_i
+    Quat<Real> qa, qb;
+  };
+
   KOKKOS_INLINE_FUNCTION PairForce<Real> operator()(const OwnerData<Real>& o, int i, int j, int k, ContactStats<Real>& st) const {
-    PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
+    PairForce<Real> out;
+    Pending pd;
+    if (front(o, i, j, k, st, out, pd)) return out;
+    const SpeciesParams<Real>& si = sphere.sp(sphere.species(i));
+    const SpeciesParams<Real>& sj = sphere.sp(sphere.species(j));
+    return back(o, pd, superquadric_contact(shape_of(si), Vec3<Real>{}, pd.qa, shape_of(sj), pd.rel, pd.qb, opt, warm_start(pd.s)), st);
+  }
+
+  // The entry up to its narrow phase: true when it ends here (out is its force: apart by the
+  // bounding spheres or the separation cache, or carried by contact reuse), else pd for the solve.
+  KOKKOS_FORCEINLINE_FUNCTION bool front(const OwnerData<Real>& o, int i, int j, int k, ContactStats<Real>& st, PairForce<Real>& out,
+                                    Pending& pd) const {
+    out = PairForce<Real>{{}, {}, {}, Real(0), false, 0, 0};
     const auto p = sphere.pair(o, i, j);  // i sits at the origin
     const SpeciesParams<Real>&si = p.si, &sj = p.sj;
     const Vec3<Real> rel = p.rel;
     const Real reach = p.reach;
-    int s = slot(k);
+    const int s = slot(k);
     if (norm2(rel) >= reach * reach) {
       if (s >= 0) release(k, s);
       gap(k, 0) = 0.0f;
-      return out;
+      return true;
     }
-    if (still_apart(o, j, k, si, sj)) return out;  // no solve
+    if (still_apart(o, j, k, si, sj)) return true;  // no solve
     const Quat<Real> qa = load4<Real>(q, i), qb = load4<Real>(q, j);
-    const Real smaller = tmin(tmin(tmin(si.a, si.b), si.c), tmin(tmin(sj.a, sj.b), sj.c));
     if (s >= 0 && opt.reuse_bound > Real(0)) {
+      const Real smaller = tmin(tmin(tmin(si.a, si.b), si.c), tmin(tmin(sj.a, sj.b), sj.c));
       SqContactResult<Real> carried;
       if (carry(s, qa, qb, rel, sj.radius, smaller, carried)) {
         Vec3<Real> spring{pool(s, 0), pool(s, 1), pool(s, 2)};
         out = superquadric_pair_force(sphere, si, sj, carried, o, rel, j, spring, bounding_rule, 8, 0, st);
         pool(s, 0) = spring.x; pool(s, 1) = spring.y; pool(s, 2) = spring.z;
-        return out;
+        return true;
       }
     }
-    const SqContactResult<Real> c = superquadric_contact(shape_of(si), Vec3<Real>{}, qa, shape_of(sj), rel, qb, opt, warm_start(s));
+    pd = Pending{i, j, k, s, rel, qa, qb};
+    return false;
+  }
+
+  // The entry from its narrow phase's answer c: the gap bound, the slot, the warm start, the force.
+  KOKKOS_FORCEINLINE_FUNCTION PairForce<Real> back(const OwnerData<Real>& o, const Pending& pd, const SqContactResult<Real>& c,
+                                              ContactStats<Real>& st) const {
+    PairForce<Real> out{{}, {}, {}, Real(0), false, 0, 0};
+    const SpeciesParams<Real>& si = sphere.sp(sphere.species(pd.i));
+    const SpeciesParams<Real>& sj = sphere.sp(sphere.species(pd.j));
+    const int k = pd.k, j = pd.j;
+    int s = pd.s;
     out.newton_iterations = c.iterations;
     out.newton_flags = (c.iterations > 0 || c.converged ? 1 : 0) | (c.fallback ? 2 : 0);
     const Real rin = tmin(tmin(si.a, si.b), si.c) + tmin(tmin(sj.a, sj.b), sj.c);
@@ -257,17 +288,73 @@ struct SqSqPairEval {
     }
     const int flags = out.newton_flags, iters = out.newton_iterations;
     Vec3<Real> spring = s >= 0 ? Vec3<Real>{pool(s, 0), pool(s, 1), pool(s, 2)} : Vec3<Real>{};
-    out = superquadric_pair_force(sphere, si, sj, c, o, rel, j, spring, bounding_rule, flags, iters, st);
+    out = superquadric_pair_force(sphere, si, sj, c, o, pd.rel, j, spring, bounding_rule, flags, iters, st);
     if (s >= 0) {
       pool(s, 0) = spring.x; pool(s, 1) = spring.y; pool(s, 2) = spring.z;
-      if (opt.reuse_bound > Real(0)) keep_solve(s, qa, qb, rel, c);
+      if (opt.reuse_bound > Real(0)) keep_solve(s, pd.qa, pd.qb, pd.rel, c);
     }
     return out;
   }
 
+  // Batched narrow phase (kernels/forces/accumulation.hpp, BatchedEntryPass): entries that need
+  // an ellipsoid solve wait in a batch of W lanes and are solved side by side
+  // (solve_ellipsoid_lanes, the same bits as one at a time); every other entry ends in stage().
+  template <int W>
+  struct Batch {
+    detail::EllipsoidLanes<Real, W> z;
+    Pending pd[W];
+    detail::Mat3<Real> mb[W];
+    int n = 0;
+  };
+  // true: the entry has ended (out is its force); false: it waits in lane b.n - 1.
+  template <int W>
+  KOKKOS_INLINE_FUNCTION bool stage(const OwnerData<Real>& o, int i, int j, int k, ContactStats<Real>& st, PairForce<Real>& out,
+                                    Batch<W>& b) const {
+    Pending pd;
+    if (front(o, i, j, k, st, out, pd)) return true;
+    const SuperquadricShape<Real> sa = shape_of(sphere.sp(sphere.species(i))), sb = shape_of(sphere.sp(sphere.species(j)));
+    const bool ellipsoids = sa.n1 == Real(2) && sa.n2 == Real(2) && sb.n1 == Real(2) && sb.n2 == Real(2);
+    // As superquadric_contact: the bounding spheres, then B in A's frame; coincident centres
+    // (a deep contact with no midway point) and other shapes solve here.
+    const Vec3<Real> d = pd.rel - Vec3<Real>{};
+    if (ellipsoids) {
+      // bounding_radius of an ellipsoid (positive semi-axes) is exactly its largest semi-axis.
+      const Real ra = tmax(tmax(sa.a, sa.b), sa.c), rb = tmax(tmax(sb.a, sb.b), sb.c);
+      if (norm2(d) >= (ra + rb) * (ra + rb)) { out = back(o, pd, SqContactResult<Real>{}, st); return true; }
+    }
+    const Vec3<Real> cb = rotate_inv(pd.qa, d);
+    if (!ellipsoids || !(norm2(cb) > Real(0))) {
+      out = back(o, pd, superquadric_contact(sa, Vec3<Real>{}, pd.qa, sb, pd.rel, pd.qb, opt, warm_start(pd.s)), st);
+      return true;
+    }
+    const detail::Mat3<Real> mb = detail::rotation_matrix(conj(pd.qa) * pd.qb);
+    const int lane = b.n++;
+    b.z.set(lane, detail::ellipsoid_frame(sa, sb, mb, cb, warm_start(pd.s)), cb);
+    b.pd[lane] = pd;
+    b.mb[lane] = mb;
+    return false;
+  }
+  template <int W>
+  KOKKOS_INLINE_FUNCTION void solve(Batch<W>& b) const {
+    b.z.pad(b.n);
+#if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__)
+    detail::solve_ellipsoid_lanes(b.z, opt);
+#else
+    detail::solve_ellipsoid_lanes_host(b.z, opt);
+#endif
+  }
+  template <int W>
+  KOKKOS_INLINE_FUNCTION PairForce<Real> finish(const Batch<W>& b, int lane, ContactStats<Real>& st) const {
+    const Pending& pd = b.pd[lane];
+    const SuperquadricShape<Real> sa = shape_of(sphere.sp(sphere.species(pd.i))), sb = shape_of(sphere.sp(sphere.species(pd.j)));
+    SqContactResult<Real> c;
+    detail::finish_ellipsoid_lane(b.z, lane, sa, sb, Vec3<Real>{}, pd.qa, b.mb[lane], Vec3<Real>{b.z.rx[lane], b.z.ry[lane], b.z.rz[lane]}, opt, c);
+    return back(row(pd.i), pd, c, st);
+  }
+
   // The separation cache: a pair found apart keeps a lower bound on its gap, reduced each step by
   // how far the surfaces may have approached (the header); true while it is still positive.
-  KOKKOS_INLINE_FUNCTION bool still_apart(const OwnerData<Real>& o, int j, int k, const SpeciesParams<Real>& si,
+  KOKKOS_FORCEINLINE_FUNCTION bool still_apart(const OwnerData<Real>& o, int j, int k, const SpeciesParams<Real>& si,
                                           const SpeciesParams<Real>& sj) const {
     const Real g = gap(k, 0);
     if (!(g > Real(0))) return false;

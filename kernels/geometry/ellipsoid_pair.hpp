@@ -35,7 +35,7 @@ KOKKOS_FORCEINLINE_FUNCTION R diagonal_quadric_distance(const Vec3<R>& ia, const
 // Mean curvature radius at a surface point y of an axis-aligned ellipsoid Q = diag(ia):
 // H = (tr Q |Q y|^2 - (Q y)^T Q (Q y)) / (2 |Q y|^3).
 template <class R>
-KOKKOS_INLINE_FUNCTION R diagonal_quadric_mean_radius(const Vec3<R>& ia, const Vec3<R>& y) {
+KOKKOS_FORCEINLINE_FUNCTION R diagonal_quadric_mean_radius(const Vec3<R>& ia, const Vec3<R>& y) {
   const Vec3<R> g = hadamard(ia, y);
   const R g2 = norm2(g);
   const R h = ((ia.x + ia.y + ia.z) * g2 - dot(g, hadamard(ia, g))) / (R(2) * g2 * kmath::sqrt(g2));
@@ -89,28 +89,224 @@ KOKKOS_FORCEINLINE_FUNCTION Vec3<R> inverse_squares(R a, R b, R c) {
   return {ia * ia, ib * ib, ic * ic};
 }
 
-// The solve from the box test on (the caller has A at the origin of its frame, B's centre at cb and
-// its orientation mb there). opt.max_iterations Newton steps, then opt.fallback_iterations more
-// (counted as the fallback) with the same bracket.
+// A pair's solve in A's body frame: A^-1 (diagonal), B^-1, B's centre r and the first l (the
+// warm start's, or the centre line's when there is none).
 template <class Real>
-KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& sa, const SuperquadricShape<Real>& sb,
-                                                 const Vec3<Real>& xa, const Quat<Real>& qa, const Mat3<Real>& mb,
-                                                 const Vec3<Real>& cb, const SqContactOptions<Real>& opt,
-                                                 const SqWarmStart<Real>& warm, SqContactResult<Real>& out) {
-  const Vec3<Real> ainv{sa.a * sa.a, sa.b * sa.b, sa.c * sa.c};
-  const Sym3<Real> binv =
-      congruence(mb, Sym3<Real>(sb.a * sb.a, sb.b * sb.b, sb.c * sb.c, Real(0), Real(0), Real(0)));
-  const bool warm_ok = warm.lambda > Real(0);
-  Real l;
-  if (warm_ok) {
-    l = Real(1) / (Real(1) + warm.lambda);
+struct EllipsoidFrame {
+  Vec3<Real> ainv;
+  Sym3<Real> binv;
+  Real l0;
+};
+template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION EllipsoidFrame<Real> ellipsoid_frame(const SuperquadricShape<Real>& sa, const SuperquadricShape<Real>& sb,
+                                                               const Mat3<Real>& mb, const Vec3<Real>& cb, const SqWarmStart<Real>& warm) {
+  EllipsoidFrame<Real> fr;
+  fr.ainv = Vec3<Real>{sa.a * sa.a, sa.b * sa.b, sa.c * sa.c};
+  fr.binv = congruence(mb, Sym3<Real>(sb.a * sb.a, sb.b * sb.b, sb.c * sb.c, Real(0), Real(0), Real(0)));
+  if (warm.lambda > Real(0)) {
+    fr.l0 = Real(1) / (Real(1) + warm.lambda);
   } else {
     // Centre line: spheres of A's and B's extents along it would give l = rho_A / (rho_A + rho_B).
     const Vec3<Real> ia = inverse_squares(sa.a, sa.b, sa.c), ib = inverse_squares(sb.a, sb.b, sb.c);
     const Vec3<Real> yb = mul_transpose(mb, cb);
     const Real ga = kmath::sqrt(dot(cb, hadamard(ia, cb))), gb = kmath::sqrt(dot(yb, hadamard(ib, yb)));
-    l = gb / (ga + gb);
+    fr.l0 = gb / (ga + gb);
   }
+  return fr;
+}
+
+// How a lane's iteration ended.
+enum EllipsoidEnd : int { kEllipsoidRunning = 0, kEllipsoidConverged, kEllipsoidApart, kEllipsoidBudget, kEllipsoidDegenerate };
+
+// W pairs' safeguarded Newton iterations side by side, in structure-of-arrays form so that a
+// host compiler vectorises the lane loop (every lane computes every iteration, branch-free; a
+// lane that has ended keeps its values). Every lane does the same arithmetic in the same order
+// whatever W, so a batch gives the same bits as W solves one at a time (W = 1); the batch runs as many iterations as its slowest lane.
+// In: the frames (ainv, binv, r) and l. Out: the final l with the last evaluation there (u, G_A,
+// G_B, F), the next l of a pair proven apart at the first evaluation, the Newton steps taken, the
+// fallback flag and how the lane ended (EllipsoidEnd), the last three as small whole numbers in
+// Real so that every lane array has the lanes' width.
+template <class Real, int W>
+struct EllipsoidLanes {
+  Real ax[W], ay[W], az[W];
+  Real bxx[W], byy[W], bzz[W], bxy[W], bxz[W], byz[W];
+  Real rx[W], ry[W], rz[W];
+  Real l[W];
+  Real ux[W], uy[W], uz[W], ga[W], gb[W], f[W], next[W];
+  Real iterations[W], end[W], fallback[W];
+
+  KOKKOS_FORCEINLINE_FUNCTION void set(int q, const EllipsoidFrame<Real>& fr, const Vec3<Real>& r) {
+    ax[q] = fr.ainv.x; ay[q] = fr.ainv.y; az[q] = fr.ainv.z;
+    bxx[q] = fr.binv.xx; byy[q] = fr.binv.yy; bzz[q] = fr.binv.zz; bxy[q] = fr.binv.xy; bxz[q] = fr.binv.xz; byz[q] = fr.binv.yz;
+    rx[q] = r.x; ry[q] = r.y; rz[q] = r.z;
+    l[q] = fr.l0;
+  }
+  // Lanes n..W-1 repeat lane 0 (a partial batch computes whole vectors; their results are unused).
+  KOKKOS_FORCEINLINE_FUNCTION void pad(int n) {
+    for (int q = n; q < W; ++q) {
+      ax[q] = ax[0]; ay[q] = ay[0]; az[q] = az[0];
+      bxx[q] = bxx[0]; byy[q] = byy[0]; bzz[q] = bzz[0]; bxy[q] = bxy[0]; bxz[q] = bxz[0]; byz[q] = byz[0];
+      rx[q] = rx[0]; ry[q] = ry[0]; rz[q] = rz[0];
+      l[q] = l[0];
+    }
+  }
+};
+
+template <class Real, int W>
+KOKKOS_INLINE_FUNCTION void solve_ellipsoid_lanes(EllipsoidLanes<Real, W>& z, const SqContactOptions<Real>& opt) {
+  const Real tol = opt.tolerance;
+  const int max_it = opt.max_iterations, budget = opt.max_iterations + opt.fallback_iterations;
+  const Real apart = (Real(1) + Real(10) * tol) * (Real(1) + Real(10) * tol);
+  Real lo[W], hi[W];
+  for (int q = 0; q < W; ++q) {
+    lo[q] = Real(0); hi[q] = Real(1);
+    z.ux[q] = z.uy[q] = z.uz[q] = z.ga[q] = z.gb[q] = z.f[q] = z.next[q] = Real(0);  // every lane writes them at the first evaluation
+    z.iterations[q] = Real(0); z.end[q] = Real(kEllipsoidRunning); z.fallback[q] = Real(0);
+  }
+  for (int it = 0;; ++it) {
+    int running = 0;
+    // This iteration's loop-invariant tests as values (a vectoriser cannot mix a scalar boolean
+    // into lane masks): the apart test runs at the first evaluation only.
+    const Real apart_now = it == 0 ? apart : Real(INFINITY);
+    const Real budget_end = it >= budget ? Real(kEllipsoidBudget) : Real(0);
+    const Real fallback_now = it >= max_it ? Real(1) : Real(0);
+#if defined(_OPENMP) && !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__)
+#pragma omp simd simdlen(W) reduction(+ : running)
+#endif
+    for (int q = 0; q < W; ++q) {
+      const Real l = z.l[q], m = Real(1) - l;
+      // C = (1 - l) A^-1 + l B^-1, its inverse by the adjugate (as inverse_sym3), u = C^-1 r, then
+      // a = u.A^-1 u, b = u.B^-1 u, G_A = (1 - l) sqrt(a), G_B = l sqrt(b), F and F'.
+      const Real cxx = m * z.ax[q] + l * z.bxx[q], cyy = m * z.ay[q] + l * z.byy[q], czz = m * z.az[q] + l * z.bzz[q];
+      const Real cxy = l * z.bxy[q], cxz = l * z.bxz[q], cyz = l * z.byz[q];
+      const Real c00 = cyy * czz - cyz * cyz, c11 = cxx * czz - cxz * cxz, c22 = cxx * cyy - cxy * cxy;
+      const Real c01 = cxz * cyz - cxy * czz, c02 = cxy * cyz - cxz * cyy, c12 = cxy * cxz - cxx * cyz;
+      const Real det = cxx * c00 + cxy * c01 + cxz * c02;
+      const Real s = Real(1) / det;
+      const Real ixx = s * c00, iyy = s * c11, izz = s * c22, ixy = s * c01, ixz = s * c02, iyz = s * c12;
+      const Real rx = z.rx[q], ry = z.ry[q], rz = z.rz[q];
+      const Real ux = ixx * rx + ixy * ry + ixz * rz, uy = ixy * rx + iyy * ry + iyz * rz, uz = ixz * rx + iyz * ry + izz * rz;
+      const Real aux = z.ax[q] * ux, auy = z.ay[q] * uy, auz = z.az[q] * uz;
+      const Real bux = z.bxx[q] * ux + z.bxy[q] * uy + z.bxz[q] * uz;
+      const Real buy = z.bxy[q] * ux + z.byy[q] * uy + z.byz[q] * uz;
+      const Real buz = z.bxz[q] * ux + z.byz[q] * uy + z.bzz[q] * uz;
+      const Real a = ux * aux + uy * auy + uz * auz, b = ux * bux + uy * buy + uz * buz;
+      const Real ga = m * kmath::sqrt(a), gb = l * kmath::sqrt(b);
+      const Real f = l * (m * a + l * b) * m;
+      const Real f1 = m * a * m - l * l * b;
+      // Tests as 0/1 values: GCC 12 vectorises selects on one comparison each, not chains of
+      // boolean logic.
+      const Real ok = (det != Real(0) ? Real(1) : Real(0)) * ((f1 - f1) == Real(0) ? Real(1) : Real(0)) *
+                      ((ga - ga) == Real(0) ? Real(1) : Real(0)) * ((gb - gb) == Real(0) ? Real(1) : Real(0));
+      // F''(l) = -2 r.u + (1 - l)^2 a' - l^2 b', with u' = -C^-1 (B^-1 - A^-1) u, a' = 2 u'.A^-1 u,
+      // b' = 2 u'.B^-1 u.
+      const Real wx = bux - aux, wy = buy - auy, wz = buz - auz;
+      const Real dux = -(ixx * wx + ixy * wy + ixz * wz), duy = -(ixy * wx + iyy * wy + iyz * wz), duz = -(ixz * wx + iyz * wy + izz * wz);
+      const Real da = Real(2) * (aux * dux + auy * duy + auz * duz), db = Real(2) * (bux * dux + buy * duy + buz * duz);
+      const Real f2 = Real(-2) * (m * a + l * b) + m * m * da - l * l * db;
+      // How the lane ends here, in the scalar loop's order of tests (0: it goes on).
+      const Real conv = tabs(ga - gb) <= tol ? Real(1) : Real(0);
+      const Real apt = f > apart_now ? Real(1) : Real(0);
+      const Real end = (Real(1) - ok) * Real(kEllipsoidDegenerate) +
+                       ok * (conv * Real(kEllipsoidConverged) + (Real(1) - conv) * (apt * Real(kEllipsoidApart) + (Real(1) - apt) * budget_end));
+      const Real active = z.end[q] == Real(0) ? Real(1) : Real(0);
+      const Real move = active * (end == Real(0) ? Real(1) : Real(0));
+      // A pair proven apart keeps l after one Newton step as its next start.
+      Real after = f2 < Real(0) ? l - f1 / f2 : l;
+      after = (after > Real(0) && after < Real(1)) ? after : l;
+      // The bracketed Newton step.
+      const Real nlo = f1 > Real(0) ? l : lo[q], nhi = f1 > Real(0) ? hi[q] : l;
+      Real step = f2 < Real(0) ? l - f1 / f2 : Real(0.5) * (nlo + nhi);
+      step = (step > nlo && step < nhi) ? step : Real(0.5) * (nlo + nhi);
+      z.ux[q] = active != Real(0) ? ux : z.ux[q];
+      z.uy[q] = active != Real(0) ? uy : z.uy[q];
+      z.uz[q] = active != Real(0) ? uz : z.uz[q];
+      z.ga[q] = active != Real(0) ? ga : z.ga[q];
+      z.gb[q] = active != Real(0) ? gb : z.gb[q];
+      z.f[q] = active != Real(0) ? f : z.f[q];
+      z.next[q] = active != Real(0) ? after : z.next[q];
+      z.end[q] = active != Real(0) ? end : z.end[q];
+      z.fallback[q] = tmax(z.fallback[q], move * fallback_now);
+      z.iterations[q] += move;
+      lo[q] = move != Real(0) ? nlo : lo[q];
+      hi[q] = move != Real(0) ? nhi : hi[q];
+      z.l[q] = move != Real(0) ? step : l;
+      running += move != Real(0) ? 1 : 0;
+    }
+    if (running == 0) break;
+  }
+}
+
+// The host's batched solve, compiled on its own: inlined into a large pass, GCC 12 keeps the
+// lane loop scalar (it vectorises the same loop standalone).
+template <class Real, int W>
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+void solve_ellipsoid_lanes_host(EllipsoidLanes<Real, W>& z, const SqContactOptions<Real>& opt) {
+  solve_ellipsoid_lanes(z, opt);
+}
+
+// The contact of lane q once its iteration has ended (the caller has A at xa with orientation qa,
+// B's centre cb and orientation mb in A's frame, and the frame's ainv).
+template <class Real, int W>
+KOKKOS_INLINE_FUNCTION void finish_ellipsoid_lane(const EllipsoidLanes<Real, W>& z, int q, const SuperquadricShape<Real>& sa,
+                                                  const SuperquadricShape<Real>& sb, const Vec3<Real>& xa, const Quat<Real>& qa,
+                                                  const Mat3<Real>& mb, const Vec3<Real>& cb, const SqContactOptions<Real>& opt,
+                                                  SqContactResult<Real>& out) {
+  const Real tol = opt.tolerance;
+  const Vec3<Real> ainv{z.ax[q], z.ay[q], z.az[q]};
+  const Vec3<Real> u{z.ux[q], z.uy[q], z.uz[q]};
+  const Real l = z.l[q];
+  out.iterations += int(z.iterations[q]);
+  if (z.fallback[q] != Real(0)) out.fallback = true;
+  const int end = int(z.end[q]);
+  if (end == kEllipsoidApart) {
+    // Proven apart by the first evaluation: F(l) <= t^2, so t >= sqrt(F(l)) > 1 + margin (the
+    // separation cache's bound, reported as the scale; no surface points are needed). From a warm
+    // start the bound is tight to second order in the error of l; the pair keeps l after one
+    // Newton step as its next start, so a start from the centre line tightens solve by solve.
+    const Real next = z.next[q];
+    out.converged = true;
+    out.scale = kmath::sqrt(z.f[q]);
+    out.warm = midway_warm_start((Real(1) - l) * hadamard(ainv, u), mb, cb, (Real(1) - next) / next);
+    return;
+  }
+  const bool ok = end == kEllipsoidConverged;
+  if (!ok) out.fallback = true;             // the first budget did not end it (counted)
+  if (end == kEllipsoidDegenerate) return;  // degenerate (never seen for positive semi-axes): no contact, flagged
+  const Vec3<Real> x = (Real(1) - l) * hadamard(ainv, u);
+  out.converged = ok;
+  out.scale = Real(0.5) * (z.ga[q] + z.gb[q]);
+  out.warm = midway_warm_start(x, mb, cb, (Real(1) - l) / l);
+  if (ok && out.scale > Real(1) + Real(10) * tol) return;  // apart: no surface points needed
+  // Common normal from B to A: grad G_A is along u at x.
+  const Vec3<Real> n = normalized(-u);
+  const Vec3<Real> ia = inverse_squares(sa.a, sa.b, sa.c), ib = inverse_squares(sb.a, sb.b, sb.c);
+  const Vec3<Real> yb = out.warm.point_b, nb = mul_transpose(mb, n);
+  const Real s_a = diagonal_quadric_distance(ia, x, -n);
+  const Real s_b = diagonal_quadric_distance(ib, yb, nb);
+  Vec3<Real> pa, pb;
+  set_surface_contact(out, xa, qa, x, n, s_a, s_b, pa, pb);
+  if (out.contact) {
+    out.radius_a = contact_curvature_radius(sa, diagonal_quadric_mean_radius(ia, pa));
+    out.radius_b = contact_curvature_radius(sb, diagonal_quadric_mean_radius(ib, yb + s_b * nb));
+  }
+}
+
+// The solve from the box test on (the caller has A at the origin of its frame, B's centre at cb and
+// its orientation mb there). opt.max_iterations Newton steps, then opt.fallback_iterations more
+// (counted as the fallback) with the same bracket. The same arithmetic as one lane of
+// solve_ellipsoid_lanes and finish_ellipsoid_lane (the same bits), with early exits.
+template <class Real>
+KOKKOS_INLINE_FUNCTION void solve_ellipsoid_pair(const SuperquadricShape<Real>& sa, const SuperquadricShape<Real>& sb,
+                                                 const Vec3<Real>& xa, const Quat<Real>& qa, const Mat3<Real>& mb,
+                                                 const Vec3<Real>& cb, const SqContactOptions<Real>& opt,
+                                                 const SqWarmStart<Real>& warm, SqContactResult<Real>& out) {
+  const EllipsoidFrame<Real> fr = ellipsoid_frame(sa, sb, mb, cb, warm);
+  const Vec3<Real>& ainv = fr.ainv;
+  const Sym3<Real>& binv = fr.binv;
+  Real l = fr.l0;
   const Real tol = opt.tolerance;
   const int budget = opt.max_iterations + opt.fallback_iterations;
   Real lo = Real(0), hi = Real(1);
