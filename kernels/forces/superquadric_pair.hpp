@@ -303,7 +303,6 @@ struct SqSqPairEval {
   struct Batch {
     detail::EllipsoidLanes<Real, W> z;
     Pending pd[W];
-    detail::Mat3<Real> mb[W];
     int n = 0;
   };
   // true: the entry has ended (out is its force); false: it waits in lane b.n - 1.
@@ -314,41 +313,37 @@ struct SqSqPairEval {
     if (front(o, i, j, k, st, out, pd)) return true;
     const SuperquadricShape<Real> sa = shape_of(sphere.sp(sphere.species(i))), sb = shape_of(sphere.sp(sphere.species(j)));
     const bool ellipsoids = sa.n1 == Real(2) && sa.n2 == Real(2) && sb.n1 == Real(2) && sb.n2 == Real(2);
-    // As superquadric_contact: the bounding spheres, then B in A's frame; coincident centres
-    // (a deep contact with no midway point) and other shapes solve here.
+    // As superquadric_contact: the bounding spheres (an ellipsoid's bounding radius is exactly its
+    // largest semi-axis); coincident centres (a deep contact with no midway point) and other
+    // shapes solve here.
     const Vec3<Real> d = pd.rel - Vec3<Real>{};
     if (ellipsoids) {
-      // bounding_radius of an ellipsoid (positive semi-axes) is exactly its largest semi-axis.
       const Real ra = tmax(tmax(sa.a, sa.b), sa.c), rb = tmax(tmax(sb.a, sb.b), sb.c);
       if (norm2(d) >= (ra + rb) * (ra + rb)) { out = back(o, pd, SqContactResult<Real>{}, st); return true; }
     }
-    const Vec3<Real> cb = rotate_inv(pd.qa, d);
-    if (!ellipsoids || !(norm2(cb) > Real(0))) {
+    if (!ellipsoids || !(norm2(rotate_inv(pd.qa, d)) > Real(0))) {
       out = back(o, pd, superquadric_contact(sa, Vec3<Real>{}, pd.qa, sb, pd.rel, pd.qb, opt, warm_start(pd.s)), st);
       return true;
     }
-    const detail::Mat3<Real> mb = detail::rotation_matrix(conj(pd.qa) * pd.qb);
     const int lane = b.n++;
-    b.z.set(lane, detail::ellipsoid_frame(sa, sb, mb, cb, warm_start(pd.s)), cb);
+    b.z.set_world(lane, sa, sb, pd.qa, pd.qb, d, warm_start(pd.s).lambda);
     b.pd[lane] = pd;
-    b.mb[lane] = mb;
     return false;
   }
   template <int W>
   KOKKOS_INLINE_FUNCTION void solve(Batch<W>& b) const {
     b.z.pad(b.n);
 #if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__)
-    detail::solve_ellipsoid_lanes(b.z, opt);
+    detail::ellipsoid_lanes(b.z, opt);
 #else
-    detail::solve_ellipsoid_lanes_host(b.z, opt);
+    detail::ellipsoid_lanes_host(b.z, opt);
 #endif
   }
   template <int W>
   KOKKOS_INLINE_FUNCTION PairForce<Real> finish(const Batch<W>& b, int lane, ContactStats<Real>& st) const {
     const Pending& pd = b.pd[lane];
-    const SuperquadricShape<Real> sa = shape_of(sphere.sp(sphere.species(pd.i))), sb = shape_of(sphere.sp(sphere.species(pd.j)));
     SqContactResult<Real> c;
-    detail::finish_ellipsoid_lane(b.z, lane, sa, sb, Vec3<Real>{}, pd.qa, b.mb[lane], Vec3<Real>{b.z.rx[lane], b.z.ry[lane], b.z.rz[lane]}, opt, c);
+    detail::finish_ellipsoid_lane(b.z, lane, opt, c);
     return back(row(pd.i), pd, c, st);
   }
 

@@ -118,39 +118,156 @@ KOKKOS_FORCEINLINE_FUNCTION EllipsoidFrame<Real> ellipsoid_frame(const Superquad
 // How a lane's iteration ended.
 enum EllipsoidEnd : int { kEllipsoidRunning = 0, kEllipsoidConverged, kEllipsoidApart, kEllipsoidBudget, kEllipsoidDegenerate };
 
-// W pairs' safeguarded Newton iterations side by side, in structure-of-arrays form so that a
-// host compiler vectorises the lane loop (every lane computes every iteration, branch-free; a
-// lane that has ended keeps its values). Every lane does the same arithmetic in the same order
-// whatever W, so a batch gives the same bits as W solves one at a time (W = 1); the batch runs as many iterations as its slowest lane.
-// In: the frames (ainv, binv, r) and l. Out: the final l with the last evaluation there (u, G_A,
-// G_B, F), the next l of a pair proven apart at the first evaluation, the Newton steps taken, the
-// fallback flag and how the lane ended (EllipsoidEnd), the last three as small whole numbers in
-// Real so that every lane array has the lanes' width.
+// W pairs' ellipsoid solves side by side, in structure-of-arrays form so that a host compiler
+// vectorises each stage's lane loop: every lane computes every stage (branch-free: both sides of
+// a choice, then a select), and a lane that has ended keeps its values. Every lane does the
+// arithmetic of one pair's scalar solve (superquadric_contact_with on two ellipsoids, then
+// solve_ellipsoid_pair) in the same order whatever W, so a batch gives the same bits as W solves
+// one at a time; the iteration runs as many steps as its slowest lane. Stages (ellipsoid_lanes):
+//   frame    from the world data (set_world: A's and B's semi-axes and orientations, B's centre
+//            relative to A's, the warm start's multiplier) to A's body frame: A^-1, B^-1, B's
+//            centre and orientation there, the first l;
+//   iterate  the safeguarded Newton on F'(l): the final l with the last evaluation there (u, G_A,
+//            G_B, F), the next l of a pair proven apart at the first evaluation, the Newton steps,
+//            the fallback flag and how the lane ended (EllipsoidEnd; these three as small whole
+//            numbers in Real, so that every lane array has the lanes' width);
+//   surface  the midway point and warm start, the normal, both surface distances, the overlap,
+//            the world contact point and both curvature radii, for every lane;
+// then finish_ellipsoid_lane reads one lane's answer as the scalar solve would give it.
 template <class Real, int W>
 struct EllipsoidLanes {
+  // World data (set_world).
+  Real saa[W], sab[W], sac[W], sba[W], sbb[W], sbc[W];  // semi-axes of A and B
+  Real qaw[W], qax[W], qay[W], qaz[W], qbw[W], qbx[W], qby[W], qbz[W];
+  Real dx[W], dy[W], dz[W];  // x_B - x_A
+  Real lam[W];               // the warm start's multiplier (0: none)
+  // A's body frame (frame).
   Real ax[W], ay[W], az[W];
   Real bxx[W], byy[W], bzz[W], bxy[W], bxz[W], byz[W];
   Real rx[W], ry[W], rz[W];
+  Real m00[W], m01[W], m02[W], m10[W], m11[W], m12[W], m20[W], m21[W], m22[W];  // B body -> A frame
+  // The iteration.
   Real l[W];
   Real ux[W], uy[W], uz[W], ga[W], gb[W], f[W], next[W];
   Real iterations[W], end[W], fallback[W];
+  // The answer (surface).
+  Real xx[W], xy[W], xz[W], pbx[W], pby[W], pbz[W];  // the midway point in A's frame and in B's
+  Real mu[W], mu_apart[W], scale[W], scale_apart[W];
+  Real overlap[W], nx[W], ny[W], nz[W], px[W], py[W], pz[W], rad_a[W], rad_b[W];
 
-  KOKKOS_FORCEINLINE_FUNCTION void set(int q, const EllipsoidFrame<Real>& fr, const Vec3<Real>& r) {
-    ax[q] = fr.ainv.x; ay[q] = fr.ainv.y; az[q] = fr.ainv.z;
-    bxx[q] = fr.binv.xx; byy[q] = fr.binv.yy; bzz[q] = fr.binv.zz; bxy[q] = fr.binv.xy; bxz[q] = fr.binv.xz; byz[q] = fr.binv.yz;
-    rx[q] = r.x; ry[q] = r.y; rz[q] = r.z;
-    l[q] = fr.l0;
+  KOKKOS_FORCEINLINE_FUNCTION void set_world(int q, const SuperquadricShape<Real>& sa, const SuperquadricShape<Real>& sb,
+                                             const Quat<Real>& qa, const Quat<Real>& qb, const Vec3<Real>& d, Real lambda) {
+    saa[q] = sa.a; sab[q] = sa.b; sac[q] = sa.c; sba[q] = sb.a; sbb[q] = sb.b; sbc[q] = sb.c;
+    qaw[q] = qa.w; qax[q] = qa.x; qay[q] = qa.y; qaz[q] = qa.z;
+    qbw[q] = qb.w; qbx[q] = qb.x; qby[q] = qb.y; qbz[q] = qb.z;
+    dx[q] = d.x; dy[q] = d.y; dz[q] = d.z;
+    lam[q] = lambda;
   }
   // Lanes n..W-1 repeat lane 0 (a partial batch computes whole vectors; their results are unused).
   KOKKOS_FORCEINLINE_FUNCTION void pad(int n) {
     for (int q = n; q < W; ++q) {
-      ax[q] = ax[0]; ay[q] = ay[0]; az[q] = az[0];
-      bxx[q] = bxx[0]; byy[q] = byy[0]; bzz[q] = bzz[0]; bxy[q] = bxy[0]; bxz[q] = bxz[0]; byz[q] = byz[0];
-      rx[q] = rx[0]; ry[q] = ry[0]; rz[q] = rz[0];
-      l[q] = l[0];
+      saa[q] = saa[0]; sab[q] = sab[0]; sac[q] = sac[0]; sba[q] = sba[0]; sbb[q] = sbb[0]; sbc[q] = sbc[0];
+      qaw[q] = qaw[0]; qax[q] = qax[0]; qay[q] = qay[0]; qaz[q] = qaz[0];
+      qbw[q] = qbw[0]; qbx[q] = qbx[0]; qby[q] = qby[0]; qbz[q] = qbz[0];
+      dx[q] = dx[0]; dy[q] = dy[0]; dz[q] = dz[0];
+      lam[q] = lam[0];
     }
   }
+  KOKKOS_FORCEINLINE_FUNCTION SuperquadricShape<Real> shape_a(int q) const { return {saa[q], sab[q], sac[q], Real(2), Real(2)}; }
+  KOKKOS_FORCEINLINE_FUNCTION SuperquadricShape<Real> shape_b(int q) const { return {sba[q], sbb[q], sbc[q], Real(2), Real(2)}; }
+  KOKKOS_FORCEINLINE_FUNCTION Quat<Real> quat_a(int q) const { return {qaw[q], qax[q], qay[q], qaz[q]}; }
+  KOKKOS_FORCEINLINE_FUNCTION Vec3<Real> centre_b(int q) const { return {rx[q], ry[q], rz[q]}; }
+  KOKKOS_FORCEINLINE_FUNCTION Mat3<Real> orientation_b(int q) const {
+    return {{m00[q], m01[q], m02[q]}, {m10[q], m11[q], m12[q]}, {m20[q], m21[q], m22[q]}};
+  }
 };
+
+// The frame stage: superquadric_contact_with's B in A's frame, then ellipsoid_frame. Straight-line
+// code that the compiler vectorises on its own (an omp simd pragma would keep the small matrices
+// as per-lane arrays in memory, which GCC 12 does not vectorise).
+template <class Real, int W>
+KOKKOS_INLINE_FUNCTION void frame_ellipsoid_lanes(EllipsoidLanes<Real, W>& z) {
+  for (int q = 0; q < W; ++q) {
+    const Quat<Real> qa{z.qaw[q], z.qax[q], z.qay[q], z.qaz[q]}, qb{z.qbw[q], z.qbx[q], z.qby[q], z.qbz[q]};
+    const Vec3<Real> cb = rotate_inv(qa, Vec3<Real>{z.dx[q], z.dy[q], z.dz[q]});
+    const Mat3<Real> mb = rotation_matrix(conj(qa) * qb);
+    const Real sa_a = z.saa[q], sa_b = z.sab[q], sa_c = z.sac[q], sb_a = z.sba[q], sb_b = z.sbb[q], sb_c = z.sbc[q];
+    const Sym3<Real> binv = congruence(mb, Sym3<Real>(sb_a * sb_a, sb_b * sb_b, sb_c * sb_c, Real(0), Real(0), Real(0)));
+    // The first l: the warm start's, else the centre line's (both computed, one kept).
+    const Real l_warm = Real(1) / (Real(1) + z.lam[q]);
+    const Vec3<Real> ia = inverse_squares(sa_a, sa_b, sa_c), ib = inverse_squares(sb_a, sb_b, sb_c);
+    const Vec3<Real> yb = mul_transpose(mb, cb);
+    const Real g_a = kmath::sqrt(dot(cb, hadamard(ia, cb))), g_b = kmath::sqrt(dot(yb, hadamard(ib, yb)));
+    const Real l_line = g_b / (g_a + g_b);
+    z.l[q] = z.lam[q] > Real(0) ? l_warm : l_line;
+    z.ax[q] = sa_a * sa_a; z.ay[q] = sa_b * sa_b; z.az[q] = sa_c * sa_c;
+    z.bxx[q] = binv.xx; z.byy[q] = binv.yy; z.bzz[q] = binv.zz; z.bxy[q] = binv.xy; z.bxz[q] = binv.xz; z.byz[q] = binv.yz;
+    z.rx[q] = cb.x; z.ry[q] = cb.y; z.rz[q] = cb.z;
+    z.m00[q] = mb.r0.x; z.m01[q] = mb.r0.y; z.m02[q] = mb.r0.z;
+    z.m10[q] = mb.r1.x; z.m11[q] = mb.r1.y; z.m12[q] = mb.r1.z;
+    z.m20[q] = mb.r2.x; z.m21[q] = mb.r2.y; z.m22[q] = mb.r2.z;
+  }
+}
+
+// diagonal_quadric_distance and diagonal_quadric_mean_radius without their branches (both sides
+// computed, one kept: the same bits where the branch would go).
+template <class R>
+KOKKOS_FORCEINLINE_FUNCTION R diagonal_quadric_distance_lane(const Vec3<R>& ia, const Vec3<R>& y, const Vec3<R>& d) {
+  const Vec3<R> qd = hadamard(ia, d);
+  const R al = dot(d, qd), be = dot(y, qd), ga = dot(y, hadamard(ia, y)) - R(1);
+  const R s = -ga / (be + kmath::sqrt(tmax(be * be - al * ga, R(0))));
+  return be > R(0) ? s : R(0);
+}
+template <class R>
+KOKKOS_FORCEINLINE_FUNCTION R diagonal_quadric_mean_radius_lane(const Vec3<R>& ia, const Vec3<R>& y) {
+  const Vec3<R> g = hadamard(ia, y);
+  const R g2 = norm2(g);
+  const R h = ((ia.x + ia.y + ia.z) * g2 - dot(g, hadamard(ia, g))) / (R(2) * g2 * kmath::sqrt(g2));
+  const R hm = R(0.5) * (h + h);  // mean_curvature_radius of equal principal curvatures h
+  const R r = R(1) / hm;
+  return hm > R(1) / kFlatRadius<R> ? r : kFlatRadius<R>;
+}
+
+// The surface stage: solve_ellipsoid_pair's tail for every lane, whichever way it ended.
+template <class Real, int W>
+KOKKOS_INLINE_FUNCTION void surface_ellipsoid_lanes(EllipsoidLanes<Real, W>& z) {
+  for (int q = 0; q < W; ++q) {
+    const Real l = z.l[q];
+    const Vec3<Real> ainv{z.ax[q], z.ay[q], z.az[q]}, u{z.ux[q], z.uy[q], z.uz[q]}, cb{z.rx[q], z.ry[q], z.rz[q]};
+    const Mat3<Real> mb{{z.m00[q], z.m01[q], z.m02[q]}, {z.m10[q], z.m11[q], z.m12[q]}, {z.m20[q], z.m21[q], z.m22[q]}};
+    const Quat<Real> qa{z.qaw[q], z.qax[q], z.qay[q], z.qaz[q]};
+    const Real sa_a = z.saa[q], sa_b = z.sab[q], sa_c = z.sac[q], sb_a = z.sba[q], sb_b = z.sbb[q], sb_c = z.sbc[q];
+    const Vec3<Real> x = (Real(1) - l) * hadamard(ainv, u);
+    const Vec3<Real> yb = mul_transpose(mb, x - cb);  // midway_warm_start's point_b
+    const Real next = z.next[q];
+    z.mu[q] = (Real(1) - l) / l;
+    z.mu_apart[q] = (Real(1) - next) / next;
+    z.scale[q] = Real(0.5) * (z.ga[q] + z.gb[q]);
+    z.scale_apart[q] = kmath::sqrt(z.f[q]);
+    // normalized(-u), the common normal from B to A.
+    const Vec3<Real> mu_vec = -u;
+    const Real nn = norm(mu_vec);
+    const Real inv = Real(1) / nn;
+    const Vec3<Real> n = nn > Real(0) ? Vec3<Real>{inv * mu_vec.x, inv * mu_vec.y, inv * mu_vec.z} : Vec3<Real>{};
+    const Vec3<Real> ia = inverse_squares(sa_a, sa_b, sa_c), ib = inverse_squares(sb_a, sb_b, sb_c);
+    const Vec3<Real> nb = mul_transpose(mb, n);
+    const Real s_a = diagonal_quadric_distance_lane(ia, x, -n);
+    const Real s_b = diagonal_quadric_distance_lane(ib, yb, nb);
+    // set_surface_contact with A at the origin.
+    const Vec3<Real> nw = rotate(qa, n);
+    const Vec3<Real> pa = x - s_a * n, pb = x + s_b * n;
+    const Vec3<Real> point = Vec3<Real>{} + rotate(qa, Real(0.5) * (pa + pb));
+    const Real cap_a = tmax(sa_a, tmax(sa_b, sa_c)), small_a = tmin(sa_a, tmin(sa_b, sa_c));
+    const Real cap_b = tmax(sb_a, tmax(sb_b, sb_c)), small_b = tmin(sb_a, tmin(sb_b, sb_c));
+    z.rad_a[q] = tmin(diagonal_quadric_mean_radius_lane(ia, pa), cap_a * cap_a / small_a);  // contact_curvature_radius
+    z.rad_b[q] = tmin(diagonal_quadric_mean_radius_lane(ib, yb + s_b * nb), cap_b * cap_b / small_b);
+    z.xx[q] = x.x; z.xy[q] = x.y; z.xz[q] = x.z;
+    z.pbx[q] = yb.x; z.pby[q] = yb.y; z.pbz[q] = yb.z;
+    z.overlap[q] = s_a + s_b;
+    z.nx[q] = nw.x; z.ny[q] = nw.y; z.nz[q] = nw.z;
+    z.px[q] = point.x; z.py[q] = point.y; z.pz[q] = point.z;
+  }
+}
 
 template <class Real, int W>
 KOKKOS_INLINE_FUNCTION void solve_ellipsoid_lanes(EllipsoidLanes<Real, W>& z, const SqContactOptions<Real>& opt) {
@@ -237,60 +354,52 @@ KOKKOS_INLINE_FUNCTION void solve_ellipsoid_lanes(EllipsoidLanes<Real, W>& z, co
   }
 }
 
-// The host's batched solve, compiled on its own: inlined into a large pass, GCC 12 keeps the
-// lane loop scalar (it vectorises the same loop standalone).
+// The three stages; the host's copy compiled on its own (inlined into a large pass, GCC 12 keeps
+// the lane loops scalar; it vectorises them standalone).
+template <class Real, int W>
+KOKKOS_INLINE_FUNCTION void ellipsoid_lanes(EllipsoidLanes<Real, W>& z, const SqContactOptions<Real>& opt) {
+  frame_ellipsoid_lanes(z);
+  solve_ellipsoid_lanes(z, opt);
+  surface_ellipsoid_lanes(z);
+}
 template <class Real, int W>
 #if defined(__GNUC__)
 __attribute__((noinline))
 #endif
-void solve_ellipsoid_lanes_host(EllipsoidLanes<Real, W>& z, const SqContactOptions<Real>& opt) {
-  solve_ellipsoid_lanes(z, opt);
+void ellipsoid_lanes_host(EllipsoidLanes<Real, W>& z, const SqContactOptions<Real>& opt) {
+  ellipsoid_lanes(z, opt);
 }
 
-// The contact of lane q once its iteration has ended (the caller has A at xa with orientation qa,
-// B's centre cb and orientation mb in A's frame, and the frame's ainv).
+// Lane q's answer as superquadric_contact gives it for the same two ellipsoids (A at the origin).
 template <class Real, int W>
-KOKKOS_INLINE_FUNCTION void finish_ellipsoid_lane(const EllipsoidLanes<Real, W>& z, int q, const SuperquadricShape<Real>& sa,
-                                                  const SuperquadricShape<Real>& sb, const Vec3<Real>& xa, const Quat<Real>& qa,
-                                                  const Mat3<Real>& mb, const Vec3<Real>& cb, const SqContactOptions<Real>& opt,
+KOKKOS_INLINE_FUNCTION void finish_ellipsoid_lane(const EllipsoidLanes<Real, W>& z, int q, const SqContactOptions<Real>& opt,
                                                   SqContactResult<Real>& out) {
-  const Real tol = opt.tolerance;
-  const Vec3<Real> ainv{z.ax[q], z.ay[q], z.az[q]};
-  const Vec3<Real> u{z.ux[q], z.uy[q], z.uz[q]};
-  const Real l = z.l[q];
+  const Vec3<Real> x{z.xx[q], z.xy[q], z.xz[q]}, yb{z.pbx[q], z.pby[q], z.pbz[q]};
   out.iterations += int(z.iterations[q]);
   if (z.fallback[q] != Real(0)) out.fallback = true;
   const int end = int(z.end[q]);
   if (end == kEllipsoidApart) {
-    // Proven apart by the first evaluation: F(l) <= t^2, so t >= sqrt(F(l)) > 1 + margin (the
-    // separation cache's bound, reported as the scale; no surface points are needed). From a warm
-    // start the bound is tight to second order in the error of l; the pair keeps l after one
-    // Newton step as its next start, so a start from the centre line tightens solve by solve.
-    const Real next = z.next[q];
+    // Proven apart by the first evaluation (solve_ellipsoid_pair): the bound sqrt(F(l)) as the
+    // scale, and l after one Newton step as the next start.
     out.converged = true;
-    out.scale = kmath::sqrt(z.f[q]);
-    out.warm = midway_warm_start((Real(1) - l) * hadamard(ainv, u), mb, cb, (Real(1) - next) / next);
+    out.scale = z.scale_apart[q];
+    out.warm = SqWarmStart<Real>{x, yb, z.mu_apart[q]};
     return;
   }
   const bool ok = end == kEllipsoidConverged;
   if (!ok) out.fallback = true;             // the first budget did not end it (counted)
   if (end == kEllipsoidDegenerate) return;  // degenerate (never seen for positive semi-axes): no contact, flagged
-  const Vec3<Real> x = (Real(1) - l) * hadamard(ainv, u);
   out.converged = ok;
-  out.scale = Real(0.5) * (z.ga[q] + z.gb[q]);
-  out.warm = midway_warm_start(x, mb, cb, (Real(1) - l) / l);
-  if (ok && out.scale > Real(1) + Real(10) * tol) return;  // apart: no surface points needed
-  // Common normal from B to A: grad G_A is along u at x.
-  const Vec3<Real> n = normalized(-u);
-  const Vec3<Real> ia = inverse_squares(sa.a, sa.b, sa.c), ib = inverse_squares(sb.a, sb.b, sb.c);
-  const Vec3<Real> yb = out.warm.point_b, nb = mul_transpose(mb, n);
-  const Real s_a = diagonal_quadric_distance(ia, x, -n);
-  const Real s_b = diagonal_quadric_distance(ib, yb, nb);
-  Vec3<Real> pa, pb;
-  set_surface_contact(out, xa, qa, x, n, s_a, s_b, pa, pb);
+  out.scale = z.scale[q];
+  out.warm = SqWarmStart<Real>{x, yb, z.mu[q]};
+  if (ok && out.scale > Real(1) + Real(10) * opt.tolerance) return;  // apart: no surface points needed
+  out.overlap = z.overlap[q];
+  out.contact = out.overlap > Real(0);
+  out.normal = Vec3<Real>{z.nx[q], z.ny[q], z.nz[q]};
+  out.point = Vec3<Real>{z.px[q], z.py[q], z.pz[q]};
   if (out.contact) {
-    out.radius_a = contact_curvature_radius(sa, diagonal_quadric_mean_radius(ia, pa));
-    out.radius_b = contact_curvature_radius(sb, diagonal_quadric_mean_radius(ib, yb + s_b * nb));
+    out.radius_a = z.rad_a[q];
+    out.radius_b = z.rad_b[q];
   }
 }
 

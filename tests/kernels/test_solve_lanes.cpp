@@ -21,12 +21,11 @@ namespace {
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 bool same_bits(const Vec3<double>& a, const Vec3<double>& b) { return same_bits(a.x, b.x) && same_bits(a.y, b.y) && same_bits(a.z, b.z); }
 
-// One pair of the sample: A at the origin, B at cb with orientation mb in A's frame, a warm start.
+// One pair of the sample: A at the origin with orientation qa, B at xb with qb, a warm start.
 struct Sample {
   SuperquadricShape<double> a, b;
-  Quat<double> qa;
-  detail::Mat3<double> mb;
-  Vec3<double> cb;
+  Quat<double> qa, qb;
+  Vec3<double> xb;
   SqWarmStart<double> warm;
 };
 
@@ -44,7 +43,8 @@ std::vector<Sample> samples(int count) {
     s.a = w(g) < 0.5 ? prolate : oblate;
     s.b = w(g) < 0.5 ? prolate : oblate;
     s.qa = random_quat();
-    const Quat<double> qb = random_quat();
+    s.qb = random_quat();
+    const Quat<double> qb = s.qb;
     const Vec3<double> dir = normalized(Vec3<double>{u(g), u(g), u(g)});
     // Distance at which the pair touches along dir (bisection on the general solver), then moved.
     double lo = 0, hi = 1e-2;
@@ -63,8 +63,9 @@ std::vector<Sample> samples(int count) {
       const auto before = superquadric_contact(s.a, Vec3<double>{}, s.qa, s.b, xb - 2e-5 * dir, qb);
       s.warm = before.warm;
     }
-    s.mb = detail::rotation_matrix(conj(s.qa) * qb);
-    s.cb = rotate_inv(s.qa, xb);
+    s.xb = xb;
+    // Only pairs within their bounding spheres reach the narrow phase (and the batch).
+    if (!(norm2(xb) < std::pow(bounding_radius(s.a) + bounding_radius(s.b), 2))) continue;
     out.push_back(s);
   }
   return out;
@@ -95,15 +96,15 @@ void check_lanes(const std::vector<Sample>& all, int& contacts, int& apart_first
     detail::EllipsoidLanes<double, W> z;
     for (int q = 0; q < n; ++q) {
       const Sample& s = all[first + std::size_t(q)];
-      z.set(q, detail::ellipsoid_frame(s.a, s.b, s.mb, s.cb, s.warm), s.cb);
+      z.set_world(q, s.a, s.b, s.qa, s.qb, s.xb, s.warm.lambda);
     }
     z.pad(n);
-    detail::solve_ellipsoid_lanes(z, opt);
+    detail::ellipsoid_lanes(z, opt);
     for (int q = 0; q < n; ++q) {
       const Sample& s = all[first + std::size_t(q)];
-      SqContactResult<double> one, lane;
-      detail::solve_ellipsoid_pair(s.a, s.b, Vec3<double>{}, s.qa, s.mb, s.cb, opt, s.warm, one);
-      detail::finish_ellipsoid_lane(z, q, s.a, s.b, Vec3<double>{}, s.qa, s.mb, s.cb, opt, lane);
+      SqContactResult<double> lane;
+      const SqContactResult<double> one = superquadric_contact(s.a, Vec3<double>{}, s.qa, s.b, s.xb, s.qb, opt, s.warm);
+      detail::finish_ellipsoid_lane(z, q, opt, lane);
       expect_same(one, lane, int(first) + q);
       contacts += one.contact ? 1 : 0;
       apart_first += (one.converged && !one.contact && one.iterations == 0) ? 1 : 0;
@@ -111,7 +112,7 @@ void check_lanes(const std::vector<Sample>& all, int& contacts, int& apart_first
   }
 }
 
-// 1,003 pairs (so every width ends on a partial batch): each width's lanes give the scalar solve's
+// 1,003 pairs (so every width ends on a partial batch): each width's lanes give superquadric_contact's
 // result to the bit, field by field; the sample holds touching pairs, pairs the first evaluation
 // proves apart, and pairs that iterate to a gap.
 TEST(SolveLanes, EveryWidthGivesTheScalarSolveBitForBit) {
