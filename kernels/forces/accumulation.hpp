@@ -175,9 +175,13 @@ struct BatchedEntryPass {
       for (int q = 0; q < batch.n; ++q) res[entry_of[q]] = eval.finish(batch, q, s);
       batch.n = 0;
     };
+    // Entries come in owner rows: the owner's data is loaded once a row, not once an entry.
+    int last = -1;
+    decltype(eval.row(0)) ri{};
     for (int k = b; k < e; ++k) {
       const int i = owner(k), j = neighbors(k);
-      if (eval.stage(eval.row(i), i, j, k, s, res[k - b], batch)) continue;
+      if (i != last) { ri = eval.row(i); last = i; }
+      if (eval.stage(ri, i, j, k, s, res[k - b], batch)) continue;
       entry_of[batch.n - 1] = k - b;
       if (batch.n == W) flush();
     }
