@@ -38,6 +38,54 @@ struct OpeningPass {
     store3(f, i, Vec3<Real>{});
     store3(t, i, Vec3<Real>{});
   }
+
+  // Host backends: kLanes particles at a time, the rotations of a block of superquadrics side by
+  // side (free_rotor_step_taylor, which the compiler vectorises across the block); a block with a
+  // sphere, a tail block, or one whose turn leaves the polynomials' range goes particle by particle.
+  // Both give the same bits.
+  static constexpr int kLanes = 8;
+  KOKKOS_INLINE_FUNCTION void block(int b, int n) const {
+    constexpr int W = kLanes;
+    const int i0 = b * W;
+    const int i1 = i0 + W < n ? i0 + W : n;
+    if (!HasSQ || i1 - i0 < W) { for (int i = i0; i < i1; ++i) (*this)(i); return; }
+    Real in0[W], in1[W], in2[W], iv0[W], iv1[W], iv2[W];
+    Real qw[W], qx[W], qy[W], qz[W], wx[W], wy[W], wz[W], tx[W], ty[W], tz[W];
+    for (int k = 0; k < W; ++k) {
+      const int i = i0 + k;
+      const SpeciesParams<Real>& s = sp(species(i));
+      if (s.shape != kSuperquadric) { for (int m = i0; m < i1; ++m) (*this)(m); return; }
+      in0[k] = s.inertia[0]; in1[k] = s.inertia[1]; in2[k] = s.inertia[2];
+      iv0[k] = s.inv_inertia[0]; iv1[k] = s.inv_inertia[1]; iv2[k] = s.inv_inertia[2];
+      qw[k] = q(i, 0); qx[k] = q(i, 1); qy[k] = q(i, 2); qz[k] = q(i, 3);
+      wx[k] = w(i, 0); wy[k] = w(i, 1); wz[k] = w(i, 2);
+      tx[k] = t(i, 0); ty[k] = t(i, 1); tz[k] = t(i, 2);
+    }
+    Real widest[W];
+    for (int k = 0; k < W; ++k) {  // lanes: straight-line code
+      const Real inertia[3] = {in0[k], in1[k], in2[k]}, inv_inertia[3] = {iv0[k], iv1[k], iv2[k]};
+      Quat<Real> qi{qw[k], qx[k], qy[k], qz[k]};
+      Vec3<Real> lb = kicked_body_momentum(inertia, qi, Vec3<Real>{wx[k], wy[k], wz[k]}, Vec3<Real>{tx[k], ty[k], tz[k]}, half);
+      widest[k] = free_rotor_step_taylor(qi, lb, inv_inertia, dt);
+      const Vec3<Real> wn = world_omega(inv_inertia, qi, lb);
+      qw[k] = qi.w; qx[k] = qi.x; qy[k] = qi.y; qz[k] = qi.z;
+      wx[k] = wn.x; wy[k] = wn.y; wz[k] = wn.z;
+    }
+    Real most = Real(0);
+    for (int k = 0; k < W; ++k) most = tmax(most, widest[k]);
+    if (!(most < Real(detail::kTaylorHalfAngle))) { for (int i = i0; i < i1; ++i) (*this)(i); return; }
+    for (int k = 0; k < W; ++k) {
+      const int i = i0 + k;
+      const SpeciesParams<Real>& s = sp(species(i));
+      const Vec3<Real> vn = half_kicked(load3<Real>(v, i), load3<Real>(f, i), s.inv_mass, half);
+      store3(v, i, vn);
+      store3(x, i, load3<Position>(x, i) + Vec3<Position>(dt * vn));
+      q(i, 0) = qw[k]; q(i, 1) = qx[k]; q(i, 2) = qy[k]; q(i, 3) = qz[k];
+      w(i, 0) = wx[k]; w(i, 1) = wy[k]; w(i, 2) = wz[k];
+      store3(f, i, Vec3<Real>{});
+      store3(t, i, Vec3<Real>{});
+    }
+  }
 };
 
 }  // namespace tumbler

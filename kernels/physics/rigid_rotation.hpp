@@ -23,24 +23,37 @@ namespace detail {
 // multiplication by 1/6 to the compiler, and the seven divisions of the nested form were most of
 // the free-rotor step). Larger angles take the library functions.
 template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION void half_angle_taylor(Real x, Real& s, Real& c) {
+  const Real x2 = x * x;
+  constexpr Real s3 = Real(-1.0 / 6), s5 = Real(1.0 / 120), s7 = Real(-1.0 / 5040);
+  constexpr Real c2 = Real(-0.5), c4 = Real(1.0 / 24), c6 = Real(-1.0 / 720), c8 = Real(1.0 / 40320);
+  s = x + x * (x2 * (s3 + x2 * (s5 + x2 * s7)));
+  c = Real(1) + x2 * (c2 + x2 * (c4 + x2 * (c6 + x2 * c8)));
+}
+inline constexpr double kTaylorHalfAngle = 0.03;  // |x| below this takes the polynomials
+template <class Real>
 KOKKOS_FORCEINLINE_FUNCTION void half_angle_sincos(Real x, Real& s, Real& c) {
-  if (tabs(x) < Real(0.03)) {
-    const Real x2 = x * x;
-    constexpr Real s3 = Real(-1.0 / 6), s5 = Real(1.0 / 120), s7 = Real(-1.0 / 5040);
-    constexpr Real c2 = Real(-0.5), c4 = Real(1.0 / 24), c6 = Real(-1.0 / 720), c8 = Real(1.0 / 40320);
-    s = x + x * (x2 * (s3 + x2 * (s5 + x2 * s7)));
-    c = Real(1) + x2 * (c2 + x2 * (c4 + x2 * (c6 + x2 * c8)));
+  if (tabs(x) < Real(kTaylorHalfAngle)) {
+    half_angle_taylor(x, s, c);
   } else {
     s = kmath::sin(x);
     c = kmath::cos(x);
   }
 }
 // Free rotation about body axis k by angle phi: q ← q ⊗ exp(phi e_k / 2), L_b ← R_k(phi)ᵀ L_b.
-// One half-angle sine and cosine; the full angle's by the double-angle formulas.
-template <class Real>
-KOKKOS_FORCEINLINE_FUNCTION void rotate_about_body_axis(int k, Real phi, Quat<Real>& q, Vec3<Real>& lb) {
+// One half-angle sine and cosine; the full angle's by the double-angle formulas. TaylorOnly: the
+// polynomials whatever the angle, the largest |half angle| kept in widest (a caller that finds it
+// at or beyond kTaylorHalfAngle takes the general step instead, which then gives the same bits).
+template <bool TaylorOnly = false, class Real>
+KOKKOS_FORCEINLINE_FUNCTION void rotate_about_body_axis(int k, Real phi, Quat<Real>& q, Vec3<Real>& lb, Real& widest) {
   Real sh, ch;
-  half_angle_sincos(Real(0.5) * phi, sh, ch);
+  const Real x = Real(0.5) * phi;
+  if constexpr (TaylorOnly) {
+    widest = tmax(widest, tabs(x));
+    half_angle_taylor(x, sh, ch);
+  } else {
+    half_angle_sincos(x, sh, ch);
+  }
   const Real c = Real(1) - Real(2) * sh * sh, s = Real(2) * sh * ch;
   Quat<Real> r{ch, 0, 0, 0};
   Vec3<Real> l = lb;
@@ -49,18 +62,32 @@ KOKKOS_FORCEINLINE_FUNCTION void rotate_about_body_axis(int k, Real phi, Quat<Re
   else { r.z = sh; lb.x = c * l.x + s * l.y; lb.y = -s * l.x + c * l.y; }
   q = q * r;
 }
+// Symmetric splitting of the free rotor (NO_SQUISH): turns about body x, y, z, y, x.
+template <bool TaylorOnly, class Real>
+KOKKOS_FORCEINLINE_FUNCTION void free_rotor_splitting(Quat<Real>& q, Vec3<Real>& lb, const Real inv_inertia[3], Real h, Real& widest) {
+  const Real hh = Real(0.5) * h;
+  rotate_about_body_axis<TaylorOnly>(0, hh * lb.x * inv_inertia[0], q, lb, widest);
+  rotate_about_body_axis<TaylorOnly>(1, hh * lb.y * inv_inertia[1], q, lb, widest);
+  rotate_about_body_axis<TaylorOnly>(2, h * lb.z * inv_inertia[2], q, lb, widest);
+  rotate_about_body_axis<TaylorOnly>(1, hh * lb.y * inv_inertia[1], q, lb, widest);
+  rotate_about_body_axis<TaylorOnly>(0, hh * lb.x * inv_inertia[0], q, lb, widest);
+  q = normalized(q);
+}
 }  // namespace detail
 
 // Advances orientation q and body-frame angular momentum lb over a torque-free step h.
 template <class Real>
 KOKKOS_INLINE_FUNCTION void free_rotor_step(Quat<Real>& q, Vec3<Real>& lb, const Real inv_inertia[3], Real h) {
-  const Real hh = Real(0.5) * h;
-  detail::rotate_about_body_axis(0, hh * lb.x * inv_inertia[0], q, lb);
-  detail::rotate_about_body_axis(1, hh * lb.y * inv_inertia[1], q, lb);
-  detail::rotate_about_body_axis(2, h * lb.z * inv_inertia[2], q, lb);
-  detail::rotate_about_body_axis(1, hh * lb.y * inv_inertia[1], q, lb);
-  detail::rotate_about_body_axis(0, hh * lb.x * inv_inertia[0], q, lb);
-  q = normalized(q);
+  Real unused = Real(0);
+  detail::free_rotor_splitting<false>(q, lb, inv_inertia, h, unused);
+}
+// The same with the polynomials at any angle (for W particles side by side, branch-free); returns
+// the largest |half angle|: below kTaylorHalfAngle, the result is free_rotor_step's to the bit.
+template <class Real>
+KOKKOS_FORCEINLINE_FUNCTION Real free_rotor_step_taylor(Quat<Real>& q, Vec3<Real>& lb, const Real inv_inertia[3], Real h) {
+  Real widest = Real(0);
+  detail::free_rotor_splitting<true>(q, lb, inv_inertia, h, widest);
+  return widest;
 }
 
 }  // namespace tumbler

@@ -33,17 +33,26 @@ KOKKOS_INLINE_FUNCTION Vec3<Position> drift_position(const Vec3<Position>& x, co
 // An aspherical body's angular momentum in its body frame after a half-kick by torque t
 // (world frame): L = R I R^T omega + dt/2 t, then R^T L.
 template <class Real>
+KOKKOS_INLINE_FUNCTION Vec3<Real> kicked_body_momentum(const Real inertia[3], const Quat<Real>& q, const Vec3<Real>& w, const Vec3<Real>& t,
+                                                       Real half) {
+  const Vec3<Real> wb = rotate_inv(q, w);
+  const Vec3<Real> L = rotate(q, Vec3<Real>{inertia[0] * wb.x, inertia[1] * wb.y, inertia[2] * wb.z}) + half * t;
+  return rotate_inv(q, L);
+}
+template <class Real>
 KOKKOS_INLINE_FUNCTION Vec3<Real> kicked_body_momentum(const SpeciesParams<Real>& s, const Quat<Real>& q, const Vec3<Real>& w,
                                                        const Vec3<Real>& t, Real half) {
-  const Vec3<Real> wb = rotate_inv(q, w);
-  const Vec3<Real> L = rotate(q, Vec3<Real>{s.inertia[0] * wb.x, s.inertia[1] * wb.y, s.inertia[2] * wb.z}) + half * t;
-  return rotate_inv(q, L);
+  return kicked_body_momentum(s.inertia, q, w, t, half);
 }
 
 // World-frame angular velocity of body-frame angular momentum lb at orientation q.
 template <class Real>
+KOKKOS_INLINE_FUNCTION Vec3<Real> world_omega(const Real inv_inertia[3], const Quat<Real>& q, const Vec3<Real>& lb) {
+  return rotate(q, Vec3<Real>{inv_inertia[0] * lb.x, inv_inertia[1] * lb.y, inv_inertia[2] * lb.z});
+}
+template <class Real>
 KOKKOS_INLINE_FUNCTION Vec3<Real> world_omega(const SpeciesParams<Real>& s, const Quat<Real>& q, const Vec3<Real>& lb) {
-  return rotate(q, Vec3<Real>{s.inv_inertia[0] * lb.x, s.inv_inertia[1] * lb.y, s.inv_inertia[2] * lb.z});
+  return world_omega(s.inv_inertia, q, lb);
 }
 
 // A sphere's rotational half-kick (isotropic inertia).

@@ -161,8 +161,16 @@ void Simulation<Real, Exec, HasSQ>::advance_clock() {
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::open_kick_and_drift() {
   const Real half = Real(0.5) * dt_;
-  Kokkos::parallel_for("tumbler::initial_integrate", Kokkos::RangePolicy<Exec>(0, int(p_.size)),
-                       OpeningPass<Real, Exec, HasSQ>{p_.x, p_.v, p_.omega, p_.f, p_.torque, p_.q, p_.species, dev_.species, dt_, half});
+  const OpeningPass<Real, Exec, HasSQ> pass{p_.x, p_.v, p_.omega, p_.f, p_.torque, p_.q, p_.species, dev_.species, dt_, half};
+  const int n = int(p_.size);
+  if constexpr (HasSQ && !exec_is_device<Exec>()) {
+    // Blocks of particles whose rotations run side by side (OpeningPass::block).
+    constexpr int W = OpeningPass<Real, Exec, HasSQ>::kLanes;
+    Kokkos::parallel_for("tumbler::initial_integrate", Kokkos::RangePolicy<Exec>(0, (n + W - 1) / W),
+                         KOKKOS_LAMBDA(int b) { pass.block(b, n); });
+  } else {
+    Kokkos::parallel_for("tumbler::initial_integrate", Kokkos::RangePolicy<Exec>(0, n), pass);
+  }
   forces_zeroed_ = true;
 }
 
