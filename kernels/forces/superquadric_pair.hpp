@@ -314,14 +314,14 @@ struct SqSqPairEval {
     const SuperquadricShape<Real> sa = shape_of(sphere.sp(sphere.species(i))), sb = shape_of(sphere.sp(sphere.species(j)));
     const bool ellipsoids = sa.n1 == Real(2) && sa.n2 == Real(2) && sb.n1 == Real(2) && sb.n2 == Real(2);
     // As superquadric_contact: the bounding spheres (an ellipsoid's bounding radius is exactly its
-    // largest semi-axis); coincident centres (a deep contact with no midway point) and other
-    // shapes solve here.
+    // largest semi-axis); other shapes solve here, and so do coincident centres (a deep contact
+    // with no midway point), which finish() finds from the frame.
     const Vec3<Real> d = pd.rel - Vec3<Real>{};
     if (ellipsoids) {
       const Real ra = tmax(tmax(sa.a, sa.b), sa.c), rb = tmax(tmax(sb.a, sb.b), sb.c);
       if (norm2(d) >= (ra + rb) * (ra + rb)) { out = back(o, pd, SqContactResult<Real>{}, st); return true; }
     }
-    if (!ellipsoids || !(norm2(rotate_inv(pd.qa, d)) > Real(0))) {
+    if (!ellipsoids) {
       out = back(o, pd, superquadric_contact(sa, Vec3<Real>{}, pd.qa, sb, pd.rel, pd.qb, opt, warm_start(pd.s)), st);
       return true;
     }
@@ -342,6 +342,10 @@ struct SqSqPairEval {
   template <int W>
   KOKKOS_INLINE_FUNCTION PairForce<Real> finish(const Batch<W>& b, int lane, ContactStats<Real>& st) const {
     const Pending& pd = b.pd[lane];
+    if (!(norm2(b.z.centre_b(lane)) > Real(0))) {  // coincident centres: superquadric_contact's deep contact
+      const SuperquadricShape<Real> sa = b.z.shape_a(lane), sb = b.z.shape_b(lane);
+      return back(row(pd.i), pd, superquadric_contact(sa, Vec3<Real>{}, pd.qa, sb, pd.rel, pd.qb, opt, warm_start(pd.s)), st);
+    }
     SqContactResult<Real> c;
     detail::finish_ellipsoid_lane(b.z, lane, opt, c);
     return back(row(pd.i), pd, c, st);
@@ -350,7 +354,7 @@ struct SqSqPairEval {
   // The separation cache: a pair found apart keeps a lower bound on its gap, reduced each step by
   // how far the surfaces may have approached (the header); true while it is still positive.
   KOKKOS_FORCEINLINE_FUNCTION bool still_apart(const OwnerData<Real>& o, int j, int k, const SpeciesParams<Real>& si,
-                                          const SpeciesParams<Real>& sj) const {
+                                               const SpeciesParams<Real>& sj) const {
     const Real g = gap(k, 0);
     if (!(g > Real(0))) return false;
     const Vec3<Real> dv = o.v - load3<Real>(sphere.v, j);
