@@ -298,7 +298,7 @@ struct SqSqPairEval {
 
   // Batched narrow phase (kernels/forces/accumulation.hpp, BatchedEntryPass): entries that need
   // an ellipsoid solve wait in a batch of W lanes and are solved side by side
-  // (solve_ellipsoid_lanes, the same bits as one at a time); every other entry ends in stage().
+  // (detail::ellipsoid_lanes, the same bits as one at a time); every other entry ends in stage().
   template <int W>
   struct Batch {
     detail::EllipsoidLanes<Real, W> z;
@@ -316,15 +316,13 @@ struct SqSqPairEval {
     // As superquadric_contact: the bounding spheres (an ellipsoid's bounding radius is exactly its
     // largest semi-axis); other shapes solve here, and so do coincident centres (a deep contact
     // with no midway point), which finish() finds from the frame.
-    const Vec3<Real> d = pd.rel - Vec3<Real>{};
-    if (ellipsoids) {
-      const Real ra = tmax(tmax(sa.a, sa.b), sa.c), rb = tmax(tmax(sb.a, sb.b), sb.c);
-      if (norm2(d) >= (ra + rb) * (ra + rb)) { out = back(o, pd, SqContactResult<Real>{}, st); return true; }
-    }
     if (!ellipsoids) {
       out = back(o, pd, superquadric_contact(sa, Vec3<Real>{}, pd.qa, sb, pd.rel, pd.qb, opt, warm_start(pd.s)), st);
       return true;
     }
+    const Vec3<Real> d = pd.rel - Vec3<Real>{};
+    const Real ra = tmax(tmax(sa.a, sa.b), sa.c), rb = tmax(tmax(sb.a, sb.b), sb.c);
+    if (norm2(d) >= (ra + rb) * (ra + rb)) { out = back(o, pd, SqContactResult<Real>{}, st); return true; }
     const int lane = b.n++;
     b.z.set_world(lane, sa, sb, pd.qa, pd.qb, d, warm_start(pd.s).lambda);
     b.pd[lane] = pd;

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "backends.hpp"
+#include "core/exec_traits.hpp"
 #include "kernels/engine/opening_pass.hpp"
 
 namespace tumbler {
@@ -18,6 +19,19 @@ namespace {
 template <class C>
 class OpeningBlocks : public ::testing::Test {};
 TYPED_TEST_SUITE(OpeningBlocks, test::AllConfigs);
+
+// The two ways to run the pass (functors: nvcc takes no extended lambda inside a test body).
+template <class Pass>
+struct EachParticle {
+  Pass pass;
+  KOKKOS_INLINE_FUNCTION void operator()(int i) const { pass(i); }
+};
+template <class Pass>
+struct EachBlock {
+  Pass pass;
+  int n;
+  KOKKOS_INLINE_FUNCTION void operator()(int b) const { pass.block(b, n); }
+};
 
 template <class R>
 SpeciesParams<R> body(int shape, double i0, double i1, double i2, double mass) {
@@ -34,6 +48,8 @@ TYPED_TEST(OpeningBlocks, BlocksGiveTheParticlePassBits) {
   using R = typename TypeParam::real_type;
   using E = typename TypeParam::execution_space;
   using Pass = OpeningPass<R, E, true>;
+  // Blocks are the host backends' shape; a device runs the pass particle by particle.
+  if constexpr (exec_is_device<E>()) GTEST_SKIP() << "host backends only";
   constexpr int W = Pass::kLanes;
   // 8 blocks and a tail of 5: blocks 0-3 superquadrics only, block 4 holds a sphere, block 6 one
   // fast spinner (omega 2e4 rad/s: half angle ~ 0.1 rad at dt = 1e-5 s), the tail superquadrics.
@@ -83,8 +99,8 @@ TYPED_TEST(OpeningBlocks, BlocksGiveTheParticlePassBits) {
   const R dt = R(1e-5), half = R(0.5) * dt;
   const Pass one{xa, va, wa, fa, ta, qa, species, sp, dt, half};
   const Pass blocks{xb, vb, wb, fb, tb, qb, species, sp, dt, half};
-  Kokkos::parallel_for(Kokkos::RangePolicy<E>(0, n), KOKKOS_LAMBDA(int i) { one(i); });
-  Kokkos::parallel_for(Kokkos::RangePolicy<E>(0, (n + W - 1) / W), KOKKOS_LAMBDA(int b) { blocks.block(b, n); });
+  Kokkos::parallel_for(Kokkos::RangePolicy<E>(0, n), EachParticle<Pass>{one});
+  Kokkos::parallel_for(Kokkos::RangePolicy<E>(0, (n + W - 1) / W), EachBlock<Pass>{blocks, n});
   Kokkos::fence();
   auto same = [](auto a, auto b) { return std::memcmp(&a, &b, sizeof a) == 0; };
   auto cxa = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), xa), cxb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), xb);
