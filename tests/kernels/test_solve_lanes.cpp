@@ -178,7 +178,7 @@ CloudRun<R, E> run_cloud(int lanes, int steps) {
 
 template <class C>
 class SolveLanesEngine : public ::testing::Test {};
-TYPED_TEST_SUITE(SolveLanesEngine, test::DoubleConfigs);
+TYPED_TEST_SUITE(SolveLanesEngine, test::AllConfigs);
 
 TYPED_TEST(SolveLanesEngine, BatchedNarrowPhaseRunsTheSameTrajectory) {
   using R = typename TypeParam::real_type;
@@ -215,6 +215,7 @@ TYPED_TEST(SolveLanesEngine, BatchedNarrowPhaseRunsTheSameTrajectory) {
         for (int c = 0; c < 4; ++c) EXPECT_TRUE(same_bits(double(batched.end.q(i, c)), double(one.end.q(i, c)))) << lanes << " lanes, particle " << i;
       }
     }
+    std::printf("[measured] %d lanes: largest position difference %.2e m after %d steps\n", lanes, worst, steps);
     EXPECT_LT(worst, 1e-12) << lanes << " lanes";
   }
 }
