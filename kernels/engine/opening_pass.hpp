@@ -20,12 +20,16 @@ struct OpeningPass {
   Kokkos::View<const SpeciesParams<Real>*, mem> sp;
   Real dt, half;
 
-  KOKKOS_INLINE_FUNCTION void operator()(int i) const {
-    const SpeciesParams<Real>& s = sp(species(i));
-    const Vec3<Real> fi = load3<Real>(f, i);
-    const Vec3<Real> vn = half_kicked(load3<Real>(v, i), fi, s.inv_mass, half);
+  // The translational half-kick and drift of particle i.
+  KOKKOS_INLINE_FUNCTION void kick_and_drift(int i, const SpeciesParams<Real>& s) const {
+    const Vec3<Real> vn = half_kicked(load3<Real>(v, i), load3<Real>(f, i), s.inv_mass, half);
     store3(v, i, vn);
     store3(x, i, load3<Position>(x, i) + Vec3<Position>(dt * vn));
+  }
+
+  KOKKOS_INLINE_FUNCTION void operator()(int i) const {
+    const SpeciesParams<Real>& s = sp(species(i));
+    kick_and_drift(i, s);
     const Vec3<Real> ti = load3<Real>(t, i);
     if (HasSQ && s.shape == kSuperquadric) {
       Quat<Real> qi = load4<Real>(q, i);
@@ -76,10 +80,7 @@ struct OpeningPass {
     if (!(most < Real(detail::kTaylorHalfAngle))) { for (int i = i0; i < i1; ++i) (*this)(i); return; }
     for (int k = 0; k < W; ++k) {
       const int i = i0 + k;
-      const SpeciesParams<Real>& s = sp(species(i));
-      const Vec3<Real> vn = half_kicked(load3<Real>(v, i), load3<Real>(f, i), s.inv_mass, half);
-      store3(v, i, vn);
-      store3(x, i, load3<Position>(x, i) + Vec3<Position>(dt * vn));
+      kick_and_drift(i, sp(species(i)));
       q(i, 0) = qw[k]; q(i, 1) = qx[k]; q(i, 2) = qy[k]; q(i, 3) = qz[k];
       w(i, 0) = wx[k]; w(i, 1) = wy[k]; w(i, 2) = wz[k];
       store3(f, i, Vec3<Real>{});

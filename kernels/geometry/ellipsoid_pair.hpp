@@ -24,24 +24,27 @@ namespace tumbler::detail {
 
 // Root of (y + s d)^T Q (y + s d) = 1 for Q = diag(ia) that 1D Newton from s = 0 reaches (the
 // stable form of the quadratic's root; 0 where the line leaves the body's centre side, as the
-// general solver's distance_to_surface).
+// general solver's distance_to_surface). Branch-free (the root computed, then kept or not), so
+// the batched solve's lanes vectorise it.
 template <class R>
 KOKKOS_FORCEINLINE_FUNCTION R diagonal_quadric_distance(const Vec3<R>& ia, const Vec3<R>& y, const Vec3<R>& d) {
   const Vec3<R> qd = hadamard(ia, d);
   const R al = dot(d, qd), be = dot(y, qd), ga = dot(y, hadamard(ia, y)) - R(1);
-  if (!(be > R(0))) return R(0);
-  return -ga / (be + kmath::sqrt(tmax(be * be - al * ga, R(0))));
+  const R s = -ga / (be + kmath::sqrt(tmax(be * be - al * ga, R(0))));
+  return be > R(0) ? s : R(0);
 }
 // Mean curvature radius at a surface point y of an axis-aligned ellipsoid Q = diag(ia):
-// H = (tr Q |Q y|^2 - (Q y)^T Q (Q y)) / (2 |Q y|^3).
+// H = (tr Q |Q y|^2 - (Q y)^T Q (Q y)) / (2 |Q y|^3), then mean_curvature_radius of equal
+// principal curvatures, branch-free as above.
 template <class R>
 KOKKOS_FORCEINLINE_FUNCTION R diagonal_quadric_mean_radius(const Vec3<R>& ia, const Vec3<R>& y) {
   const Vec3<R> g = hadamard(ia, y);
   const R g2 = norm2(g);
   const R h = ((ia.x + ia.y + ia.z) * g2 - dot(g, hadamard(ia, g))) / (R(2) * g2 * kmath::sqrt(g2));
-  return mean_curvature_radius(PrincipalCurvatures<R>{h, h});
+  const R hm = R(0.5) * (h + h);
+  const R r = R(1) / hm;
+  return hm > R(1) / kFlatRadius<R> ? r : kFlatRadius<R>;
 }
-
 // F and its first derivative at one l; pw_second adds F'' (only for a Newton step).
 template <class R>
 struct PwEval {
@@ -209,25 +212,6 @@ KOKKOS_INLINE_FUNCTION void frame_ellipsoid_lanes(EllipsoidLanes<Real, W>& z) {
   }
 }
 
-// diagonal_quadric_distance and diagonal_quadric_mean_radius without their branches (both sides
-// computed, one kept: the same bits where the branch would go).
-template <class R>
-KOKKOS_FORCEINLINE_FUNCTION R diagonal_quadric_distance_lane(const Vec3<R>& ia, const Vec3<R>& y, const Vec3<R>& d) {
-  const Vec3<R> qd = hadamard(ia, d);
-  const R al = dot(d, qd), be = dot(y, qd), ga = dot(y, hadamard(ia, y)) - R(1);
-  const R s = -ga / (be + kmath::sqrt(tmax(be * be - al * ga, R(0))));
-  return be > R(0) ? s : R(0);
-}
-template <class R>
-KOKKOS_FORCEINLINE_FUNCTION R diagonal_quadric_mean_radius_lane(const Vec3<R>& ia, const Vec3<R>& y) {
-  const Vec3<R> g = hadamard(ia, y);
-  const R g2 = norm2(g);
-  const R h = ((ia.x + ia.y + ia.z) * g2 - dot(g, hadamard(ia, g))) / (R(2) * g2 * kmath::sqrt(g2));
-  const R hm = R(0.5) * (h + h);  // mean_curvature_radius of equal principal curvatures h
-  const R r = R(1) / hm;
-  return hm > R(1) / kFlatRadius<R> ? r : kFlatRadius<R>;
-}
-
 // The surface stage: solve_ellipsoid_pair's tail for every lane, whichever way it ended.
 template <class Real, int W>
 KOKKOS_INLINE_FUNCTION void surface_ellipsoid_lanes(EllipsoidLanes<Real, W>& z) {
@@ -251,16 +235,15 @@ KOKKOS_INLINE_FUNCTION void surface_ellipsoid_lanes(EllipsoidLanes<Real, W>& z) 
     const Vec3<Real> n = nn > Real(0) ? Vec3<Real>{inv * mu_vec.x, inv * mu_vec.y, inv * mu_vec.z} : Vec3<Real>{};
     const Vec3<Real> ia = inverse_squares(sa_a, sa_b, sa_c), ib = inverse_squares(sb_a, sb_b, sb_c);
     const Vec3<Real> nb = mul_transpose(mb, n);
-    const Real s_a = diagonal_quadric_distance_lane(ia, x, -n);
-    const Real s_b = diagonal_quadric_distance_lane(ib, yb, nb);
+    const Real s_a = diagonal_quadric_distance(ia, x, -n);
+    const Real s_b = diagonal_quadric_distance(ib, yb, nb);
     // set_surface_contact with A at the origin.
     const Vec3<Real> nw = rotate(qa, n);
     const Vec3<Real> pa = x - s_a * n, pb = x + s_b * n;
     const Vec3<Real> point = Vec3<Real>{} + rotate(qa, Real(0.5) * (pa + pb));
-    const Real cap_a = tmax(sa_a, tmax(sa_b, sa_c)), small_a = tmin(sa_a, tmin(sa_b, sa_c));
-    const Real cap_b = tmax(sb_a, tmax(sb_b, sb_c)), small_b = tmin(sb_a, tmin(sb_b, sb_c));
-    z.rad_a[q] = tmin(diagonal_quadric_mean_radius_lane(ia, pa), cap_a * cap_a / small_a);  // contact_curvature_radius
-    z.rad_b[q] = tmin(diagonal_quadric_mean_radius_lane(ib, yb + s_b * nb), cap_b * cap_b / small_b);
+    const SuperquadricShape<Real> sa{sa_a, sa_b, sa_c, Real(2), Real(2)}, sb{sb_a, sb_b, sb_c, Real(2), Real(2)};
+    z.rad_a[q] = contact_curvature_radius(sa, diagonal_quadric_mean_radius(ia, pa));
+    z.rad_b[q] = contact_curvature_radius(sb, diagonal_quadric_mean_radius(ib, yb + s_b * nb));
     z.xx[q] = x.x; z.xy[q] = x.y; z.xz[q] = x.z;
     z.pbx[q] = yb.x; z.pby[q] = yb.y; z.pbz[q] = yb.z;
     z.overlap[q] = s_a + s_b;
