@@ -98,7 +98,13 @@ struct ContactSearch {
     report.history_carried += after;
     report.history_lost += before - after;
     prev_n = n;
-    Kokkos::deep_copy(Exec(), Kokkos::subview(x_build, std::make_pair(0, n), Kokkos::ALL()), Kokkos::subview(p.x, std::make_pair(0, n), Kokkos::ALL()));
+    // A kernel, not deep_copy: Kokkos copies between host Views on the default host space
+    // (OpenMP) whatever space it is given, which would wake a Serial run's idle threads.
+    auto xb = x_build;
+    auto x = p.x;
+    Kokkos::parallel_for("tumbler::build_positions", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+      xb(i, 0) = x(i, 0); xb(i, 1) = x(i, 1); xb(i, 2) = x(i, 2);
+    });
     due = false;
     report.rebuilds += 1;
     count_pairs(report);
