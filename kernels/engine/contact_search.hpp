@@ -45,8 +45,12 @@ struct ContactSearch {
   Real skin = 0, cell_size = 0;
   Domain<Real> domain;
   CellGrid<Real, Exec> grid;
+  // The spring lists (0, and 1 with superquadrics) are rebuilt in their own storage, what they
+  // carry held meanwhile in `live`; list 2 keeps its previous build (lists_prev[2]).
+  static constexpr int kSpringLists = HasSQ ? 2 : 1;
   NeighborList<Exec> lists[kTypes], lists_prev[kTypes];
-  EntryState<Real, 3, Exec> spring[2], spring_prev[2];  // per entry, lists 0 and 1
+  EntryState<Real, 3, Exec> spring[2];  // per entry, lists 0 and 1
+  LiveEntries<Real, 3, Exec> live[2];   // rebuild scratch: each spring list's touching entries
   EntryState<float, 1, Exec> gap, gap_prev;             // per entry, list 2, in float (gap_bound_store)
   ContactPool<Real, kSqPoolWidth, Exec> pool;  // list 2 (its values held once, contact_history.hpp)
   Kokkos::View<int*, mem> pool_slot_prev;       // list 2: each previous entry's slot
@@ -85,15 +89,21 @@ struct ContactSearch {
                std::int64_t next_id, StepReport& report) {
     const int n = int(p.size);
     index_rows_by_id<Exec>(old_ids, prev_n, next_id, row_of_id);
-    // The previous lists are kept for their rows and partners (the history carry); their entry
-    // owners are not needed, so one owner array serves every build.
-    for (int t = 0; t < kTypes; ++t) {
+    // The superquadric list's previous build is kept for its rows and partners (the history
+    // carry); its entry owners are not needed, so one owner array serves every build.
+    for (int t = kSpringLists; t < kTypes; ++t) {
       std::swap(lists[t], lists_prev[t]);
       lists[t].owner = lists_prev[t].owner;
       lists_prev[t].owner = Kokkos::View<int*, mem>();
     }
-    build_lists(p.x, p.id, p.species, sp, n, half);
+    // The spring lists: their touching entries set aside, then rebuilt in place.
     std::int64_t before = 0, after = 0;
+    for (int t = 0; t < kSpringLists; ++t) {
+      gather_live_entries(lists[t], spring[t], 3, live[t]);
+      before += live[t].count;
+    }
+    build_lists(p.x, p.id, p.species, sp, n, half);
+    for (int t = 0; t < kSpringLists; ++t) after += carry_live_entries(live[t], old_ids, row_of_id, lists[t], p.id, spring[t]);
     carry_history(old_ids, p.id, before, after);
     report.history_carried += after;
     report.history_lost += before - after;
@@ -125,15 +135,8 @@ struct ContactSearch {
   }
 
  private:
-  // Each list's state into the new lists; before/after: touching pairs (nonzero springs).
+  // The superquadric list's state into the new list; before/after: touching pairs.
   void carry_history(const IdView& old_ids, const IdView& ids, std::int64_t& before, std::int64_t& after) {
-    const int nspring = HasSQ ? 2 : 1;
-    for (int t = 0; t < nspring; ++t) {
-      std::swap(spring[t], spring_prev[t]);
-      before += count_live_entries(lists_prev[t].pairs, spring_prev[t], 3);
-      match_entries(lists_prev[t], old_ids, row_of_id, lists[t], ids, match);
-      after += carry_entry_state(match, lists[t].pairs, spring_prev[t], spring[t], 3);
-    }
     if constexpr (HasSQ) {
       std::swap(gap, gap_prev);
       std::swap(pool.slot, pool_slot_prev);

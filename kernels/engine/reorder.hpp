@@ -5,7 +5,8 @@
 // One scratch array of three double columns serves every array: a three-column array of the
 // scratch's own type (positions; in a double run also velocities and spins) is gathered into it
 // and swapped in; any other array is gathered three columns at a time and copied back. The
-// scratch costs 24 B a particle instead of a copy of every array (140 B a particle in double).
+// scratch is the caller's: the engine lends the build positions, which the rebuild overwrites
+// next (no memory of its own, instead of a copy of every array: 140 B a particle in double).
 #pragma once
 
 #include <Kokkos_Core.hpp>
@@ -72,13 +73,15 @@ template <class Real, class Exec>
 struct ParticleReorder {
   using mem = typename Exec::memory_space;
   using Store = ParticleStore<Real, Exec>;
-  typename Store::PositionView scratch;  // three double columns, for every array
-  typename Store::IdView scratch_id;     // after apply(): the ids in the previous order
+  typename Store::IdView scratch_id;  // after apply(): the ids in the previous order
 
   // Reorders the first n particles as grid.sorted lists them; returns the ids in the previous
   // order. The grid is left describing the reordered particles: particle k now in cell
-  // cell_of(sorted(k)), each cell's particles consecutive (no second binning).
-  typename Store::IdView apply(Store& p, Kokkos::View<Real**, mem>& wall_history, CellGrid<Real, Exec>& grid, int n) {
+  // cell_of(sorted(k)), each cell's particles consecutive (no second binning). scratch: three
+  // double columns of at least p.capacity rows whose contents may be lost (it may come back
+  // holding another array's storage).
+  typename Store::IdView apply(Store& p, Kokkos::View<Real**, mem>& wall_history, CellGrid<Real, Exec>& grid, int n,
+                               typename Store::PositionView& scratch) {
     auto perm = grid.sorted;
     detail::ensure_rows(scratch, p.capacity, "permute_scratch");
     detail::permute_rows<Exec>(p.x, scratch, perm, n);

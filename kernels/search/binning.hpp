@@ -20,7 +20,6 @@ struct CellGrid {
   Kokkos::View<int*, mem> cell_of;     // (N) cell index of each particle
   Kokkos::View<int*, mem> offsets;     // (ncells + 1) start of each cell in `sorted`
   Kokkos::View<int*, mem> sorted;      // (N) particle indices grouped by cell
-  Kokkos::View<int*, mem> counts;      // (ncells + 1) scratch of the counting sort
   Kokkos::View<int*, mem> scratch;     // (N) scratch for callers that reorder particles
   int ncells() const { return dims[0] * dims[1] * dims[2]; }
 
@@ -117,31 +116,29 @@ void bin_particles(const XView& x, int n, Real cell_size, const Domain<Real>& do
   if (int(g.sorted.extent(0)) < n) g.sorted = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "cell_sorted"), ncap);
   if (int(g.scratch.extent(0)) < n) g.scratch = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "cell_scratch"), ncap);
   if (int(g.offsets.extent(0)) < nc + 1) g.offsets = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "cell_offsets"), nc + nc / 4 + 1);
-  if (int(g.counts.extent(0)) < nc + 1) g.counts = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "cell_counts"), nc + nc / 4 + 1);
   auto cell_of = g.cell_of;
   auto sorted = g.sorted;
   auto offsets = g.offsets;
   const CellGrid<Real, Exec> grid = g;
-  auto counts = g.counts;
-  Kokkos::deep_copy(Exec(), Kokkos::subview(counts, std::make_pair(0, nc + 1)), 0);
+  // A counting sort in one array: the counts, their running sums in place (the end of each
+  // cell), and a fill that counts each cell's cursor down from its end to its start.
+  Kokkos::deep_copy(Exec(), Kokkos::subview(offsets, std::make_pair(0, nc + 1)), 0);
   Kokkos::parallel_for(
       "tumbler::bin_count", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
         const int c = grid.index(grid.coord(0, x(i, 0)), grid.coord(1, x(i, 1)), grid.coord(2, x(i, 2)));
         cell_of(i) = c;
-        Kokkos::atomic_add(&counts(c), 1);
+        Kokkos::atomic_add(&offsets(c), 1);
       });
   Kokkos::parallel_scan(
       "tumbler::bin_scan", Kokkos::RangePolicy<Exec>(0, nc + 1), KOKKOS_LAMBDA(int c, int& acc, bool final) {
-        const int k = counts(c);
+        acc += offsets(c);
         if (final) offsets(c) = acc;
-        acc += k;
       });
-  Kokkos::deep_copy(Exec(), Kokkos::subview(counts, std::make_pair(0, nc + 1)), 0);
   Kokkos::parallel_for(
-      "tumbler::bin_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+      "tumbler::bin_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int r) {
+        const int i = n - 1 - r;  // on one thread each cell fills in index order (the sort below then moves nothing)
         const int c = cell_of(i);
-        const int slot = Kokkos::atomic_fetch_add(&counts(c), 1);
-        sorted(offsets(c) + slot) = i;
+        sorted(Kokkos::atomic_fetch_sub(&offsets(c), 1) - 1) = i;
       });
   // Deterministic order inside each cell (cells hold a handful of particles: insertion sort).
   Kokkos::parallel_for(

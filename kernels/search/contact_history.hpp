@@ -156,6 +156,121 @@ int carry_entry_state(const Kokkos::View<int*, typename Exec::memory_space>& mat
   return carried;
 }
 
+// The live entries of a list (state nonzero in [0, probe)) row by row, each with its partner's
+// row: all a rebuild carries of a per-entry state, held while the list and the state are rebuilt
+// in their own storage (so neither needs a second copy: a sphere's springs are the largest
+// per-entry state, 24 B an entry in double).
+template <class Real, int W, class Exec>
+struct LiveEntries {
+  using mem = typename Exec::memory_space;
+  Kokkos::View<int*, mem> offsets;      // (rows + 1) start of each row's live entries
+  Kokkos::View<int*, mem> partner;      // (>= count) the partner's row, as the list had it
+  Kokkos::View<Real* [W], mem> values;  // (>= count) the state
+  int rows = 0, count = 0;
+};
+
+template <class V>
+KOKKOS_INLINE_FUNCTION bool entry_is_live(const V& v, int k, int probe) {
+  bool any = false;
+  for (int w = 0; w < probe; ++w) any = any || v(k, w) != typename V::non_const_value_type(0);
+  return any;
+}
+
+// `live` := the live entries of list l with state s.
+template <class Real, int W, class Exec>
+void gather_live_entries(const NeighborList<Exec>& l, const EntryState<Real, W, Exec>& s, int probe, LiveEntries<Real, W, Exec>& live) {
+  using mem = typename Exec::memory_space;
+  const int n = (l.pairs > 0 && s.values.extent(0) > 0) ? l.n : 0;
+  live.rows = n;
+  live.count = 0;
+  if (n == 0) return;
+  if (int(live.offsets.extent(0)) < n + 1)
+    live.offsets = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "live_offsets"), n + n / 4 + 1);
+  auto off = live.offsets;
+  auto loff = l.offsets;
+  auto nb = l.neighbors;
+  auto v = s.values;
+  Kokkos::parallel_for("tumbler::live_count", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+    int c = 0;
+    for (int k = loff(i); k < loff(i + 1); ++k) c += entry_is_live(v, k, probe) ? 1 : 0;
+    off(i) = c;
+  });
+  int total = 0;
+  Kokkos::parallel_scan(
+      "tumbler::live_scan", Kokkos::RangePolicy<Exec>(0, n + 1), KOKKOS_LAMBDA(int i, int& acc, bool final) {
+        const int c = i < n ? off(i) : 0;
+        if (final) off(i) = acc;
+        acc += c;
+      },
+      total);
+  live.count = total;
+  if (int(live.partner.extent(0)) < total) {  // (the old storage released first: nothing in it is kept)
+    live.partner = Kokkos::View<int*, mem>();
+    live.values = Kokkos::View<Real* [W], mem>();
+    live.partner = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "live_partner"), total + total / 8 + 16);
+    live.values = Kokkos::View<Real* [W], mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "live_values"), total + total / 8 + 16);
+  }
+  auto lp = live.partner;
+  auto lv = live.values;
+  Kokkos::parallel_for("tumbler::live_gather", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+    int q = off(i);
+    for (int k = loff(i); k < loff(i + 1); ++k) {
+      if (!entry_is_live(v, k, probe)) continue;
+      lp(q) = nb(k);
+      for (int w = 0; w < W; ++w) lv(q, w) = v(k, w);
+      ++q;
+    }
+  });
+}
+
+// The state of every entry of `next` (ids: the particles' ids now): the live entry of the same
+// pair, found in the old row of the same particle (prev_id: ids in the old order; row_of_id: as
+// index_rows_by_id made it), or zero. Returns the entries carried.
+template <class Real, int W, class Exec, class IdView, class PrevIdView>
+int carry_live_entries(const LiveEntries<Real, W, Exec>& live, const PrevIdView& prev_id,
+                       const Kokkos::View<int*, typename Exec::memory_space>& row_of_id, const NeighborList<Exec>& next, const IdView& id,
+                       EntryState<Real, W, Exec>& state) {
+  using mem = typename Exec::memory_space;
+  const int npairs = next.pairs;
+  if (int(state.values.extent(0)) < npairs) {  // every entry is written below: the old storage goes first
+    state.values = Kokkos::View<Real* [W], mem>();
+    state.values = Kokkos::View<Real* [W], mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "entry_state"), npairs + npairs / 4 + 16);
+  }
+  if (npairs == 0) return 0;
+  auto nv = state.values;
+  auto off = next.offsets;
+  auto nb = next.neighbors;
+  auto loff = live.offsets;
+  auto lp = live.partner;
+  auto lv = live.values;
+  auto map = row_of_id;
+  const int old_n = live.count > 0 ? live.rows : 0;
+  const std::int64_t map_len = std::int64_t(row_of_id.extent(0));
+  int carried = 0;
+  Kokkos::parallel_reduce(
+      "tumbler::history_carry_live", Kokkos::RangePolicy<Exec>(0, next.n),
+      KOKKOS_LAMBDA(int i, int& c) {
+        int ob = 0, oe = 0;
+        const std::int64_t my_id = id(i);
+        if (old_n > 0 && my_id < map_len) {
+          const int orow = map(my_id);
+          if (orow >= 0 && orow < old_n) { ob = loff(orow); oe = loff(orow + 1); }
+        }
+        for (int k = off(i); k < off(i + 1); ++k) {
+          int found = -1;
+          if (ob < oe) {
+            const std::int64_t pid = id(nb(k));
+            for (int q = ob; q < oe; ++q)
+              if (prev_id(lp(q)) == pid) { found = q; break; }
+          }
+          for (int w = 0; w < W; ++w) nv(k, w) = found >= 0 ? lv(found, w) : Real(0);
+          if (found >= 0) c += 1;
+        }
+      },
+      carried);
+  return carried;
+}
+
 // Entries of `list` whose state has a nonzero value in [0, probe).
 template <class Real, int W, class Exec>
 int count_live_entries(int npairs, const EntryState<Real, W, Exec>& s, int probe) {

@@ -104,7 +104,11 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
     NeighborList<Exec>& l = lists[t];
     l.n = n;
     l.half = half;
-    if (int(l.offsets.extent(0)) < n + 1) l.offsets = Kokkos::View<int*, mem>("nl_offsets", n + n / 4 + 1);
+    // Storage that must grow is released first: a build writes all of it anew.
+    if (int(l.offsets.extent(0)) < n + 1) {
+      l.offsets = Kokkos::View<int*, mem>();
+      l.offsets = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "nl_offsets"), n + n / 4 + 1);
+    }
     off.v[t] = l.offsets;
   }
   const PairStencil<Real, Exec, XView, IdView, RadiusFn> stencil{x, id, radius_of, skin, dom, grid, half};
@@ -128,11 +132,14 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
         total);
     NeighborList<Exec>& l = lists[t];
     l.pairs = total;
-    if (int(l.neighbors.extent(0)) < total)
+    if (int(l.neighbors.extent(0)) < total) {
+      l.neighbors = Kokkos::View<int*, mem>();
       l.neighbors = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "nl_neighbors"), total + total / 4 + 16);
+    }
     if (!((owner_lists >> t) & 1u)) {
       l.owner = Kokkos::View<int*, mem>();
     } else if (int(l.owner.extent(0)) < total) {
+      l.owner = Kokkos::View<int*, mem>();
       l.owner = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "nl_owner"), total + total / 4 + 16);
     }
     nb.v[t] = l.neighbors;

@@ -188,9 +188,10 @@ void Simulation<Real, Exec, HasSQ>::rebuild() {
   const int n = int(p_.size);
   wrap_periodic(n);
   bin_particles(p_.x, n, search_.cell_size, search_.domain, search_.grid);
-  // Ids in the order of the previous build (the lists' state rows are indexed by it).
+  // Ids in the order of the previous build (the lists' state rows are indexed by it). The build
+  // positions serve the reorder as scratch: the list build below writes them anew.
   typename ParticleStore<Real, Exec>::IdView old_ids = p_.id;
-  if (scene_.numerics.sort_particles && n > 1) old_ids = reorder_.apply(p_, wall_history_, search_.grid, n);
+  if (scene_.numerics.sort_particles && n > 1) old_ids = reorder_.apply(p_, wall_history_, search_.grid, n, search_.x_build);
   search_.rebuild(p_, old_ids, dev_.species, !acc_.wants_full_list(), next_id_, report_);
 }
 
