@@ -48,6 +48,7 @@ struct ContactSearch {
   // The spring lists (0, and 1 with superquadrics) are rebuilt in their own storage, what they
   // carry held meanwhile in `live`; list 2 keeps its previous build (lists_prev[2]).
   static constexpr int kSpringLists = HasSQ ? 2 : 1;
+  static constexpr bool kSphereListsByCell = !HasSQ;
   NeighborList<Exec> lists[kTypes], lists_prev[kTypes];
   EntryState<Real, 3, Exec> spring[2];  // per entry, lists 0 and 1
   LiveEntries<Real, 3, Exec> live[2];   // rebuild scratch: each spring list's touching entries
@@ -71,14 +72,16 @@ struct ContactSearch {
 
   // The typed lists of the n particles at positions x (the build positions on a restore). The
   // sphere list is evaluated by rows and needs no entry owners; the superquadric lists are
-  // evaluated entry by entry (stepper_forces.hpp) and do.
+  // evaluated entry by entry (stepper_forces.hpp) and do. A spheres-only run's half list takes
+  // its owners by cell (neighbor_list.hpp: half the candidates; a sphere spring is antisymmetric);
+  // with superquadrics every list takes them by id (their pair state has a frame).
   void build_lists(const PositionView& x, const IdView& id, const Kokkos::View<int*, mem>& species,
                    const Kokkos::View<SpeciesParams<Real>*, mem>& sp, int n, bool half) {
     const RadiusOf<Real, Exec> radius_of{species, sp};
     if constexpr (HasSQ) {
       build_typed_neighbor_lists<3>(x, id, n, radius_of, PairTypeOf<Real, Exec>{species, sp}, skin, domain, grid, half, lists, 0b110u);
     } else {
-      build_neighbor_list(x, id, n, radius_of, skin, domain, grid, half, lists[0], false);
+      build_neighbor_list(x, id, n, radius_of, skin, domain, grid, half, lists[0], false, kSphereListsByCell);
     }
   }
 
@@ -103,7 +106,8 @@ struct ContactSearch {
       before += live[t].count;
     }
     build_lists(p.x, p.id, p.species, sp, n, half);
-    for (int t = 0; t < kSpringLists; ++t) after += carry_live_entries(live[t], old_ids, row_of_id, lists[t], p.id, spring[t]);
+    for (int t = 0; t < kSpringLists; ++t)
+      after += carry_live_entries(live[t], old_ids, row_of_id, lists[t], p.id, spring[t], kSphereListsByCell && lists[t].half);
     carry_history(old_ids, p.id, before, after);
     report.history_carried += after;
     report.history_lost += before - after;

@@ -11,10 +11,11 @@
 //    and the pool grows at a rebuild when the free slots fall short of the room for new contacts.
 //    A pair that finds it full is counted (the run then rebuilds with a larger pool).
 //
-// Matching: a half list keeps each pair in the row of its smaller persistent id
+// Matching: a half list by id keeps each pair in the row of its smaller persistent id
 // (neighbor_list.hpp), so the new entry of a pair is found in the old row of the same particle,
-// with the same roles; a full list keeps each side's own copy the same way. Old partner indices
-// are translated to ids through the id array as it was at the previous build.
+// with the same roles; a full list keeps each side's own copy the same way. A half list by cell
+// may swap a pair's roles: its entry is then found in the partner's old row, the state negated.
+// Old partner indices are translated to ids through the id array as it was at the previous build.
 #pragma once
 
 #include <Kokkos_Core.hpp>
@@ -225,11 +226,13 @@ void gather_live_entries(const NeighborList<Exec>& l, const EntryState<Real, W, 
 
 // The state of every entry of `next` (ids: the particles' ids now): the live entry of the same
 // pair, found in the old row of the same particle (prev_id: ids in the old order; row_of_id: as
-// index_rows_by_id made it), or zero. Returns the entries carried.
+// index_rows_by_id made it), or zero. swapped_roles (a half list by cell, whose pairs may change
+// owner): a pair not in its owner's old row is looked for in its partner's, and its state taken
+// negated (an antisymmetric state: a sphere's spring). Returns the entries carried.
 template <class Real, int W, class Exec, class IdView, class PrevIdView>
 int carry_live_entries(const LiveEntries<Real, W, Exec>& live, const PrevIdView& prev_id,
                        const Kokkos::View<int*, typename Exec::memory_space>& row_of_id, const NeighborList<Exec>& next, const IdView& id,
-                       EntryState<Real, W, Exec>& state) {
+                       EntryState<Real, W, Exec>& state, bool swapped_roles = false) {
   using mem = typename Exec::memory_space;
   const int npairs = next.pairs;
   if (int(state.values.extent(0)) < npairs) {  // every entry is written below: the old storage goes first
@@ -258,12 +261,17 @@ int carry_live_entries(const LiveEntries<Real, W, Exec>& live, const PrevIdView&
         }
         for (int k = off(i); k < off(i + 1); ++k) {
           int found = -1;
-          if (ob < oe) {
-            const std::int64_t pid = id(nb(k));
-            for (int q = ob; q < oe; ++q)
-              if (prev_id(lp(q)) == pid) { found = q; break; }
+          Real sign = Real(1);
+          const std::int64_t pid = id(nb(k));
+          for (int q = ob; q < oe; ++q)
+            if (prev_id(lp(q)) == pid) { found = q; break; }
+          if (found < 0 && swapped_roles && old_n > 0 && pid < map_len) {
+            const int prow = map(pid);
+            if (prow >= 0 && prow < old_n)
+              for (int q = loff(prow); q < loff(prow + 1); ++q)
+                if (prev_id(lp(q)) == my_id) { found = q; sign = Real(-1); break; }
           }
-          for (int w = 0; w < W; ++w) nv(k, w) = found >= 0 ? lv(found, w) : Real(0);
+          for (int w = 0; w < W; ++w) nv(k, w) = found >= 0 ? sign * lv(found, w) : Real(0);
           if (found >= 0) c += 1;
         }
       },

@@ -1,8 +1,16 @@
 // Verlet neighbour lists in compressed rows (CSR), built from a CellGrid: pairs whose bounding
-// spheres come within `skin`. A half list holds each pair once, in the row of the particle with
-// the smaller persistent id, so a pair keeps its owner when a rebuild renumbers the particles
-// (the per-pair state in contact_history.hpp is then found in the same owner's old row, with the
-// same roles: no sign or frame swap). A full list holds each pair from both sides.
+// spheres come within `skin`. A half list holds each pair once, in one of two ways:
+//  - by id: in the row of the particle with the smaller persistent id, so a pair keeps its owner
+//    when a rebuild renumbers the particles (the per-pair state in contact_history.hpp is then
+//    found in the same owner's old row, with the same roles: no sign or frame swap). Every
+//    particle looks through all 27 cells around it. Pairs whose state has a frame (superquadrics)
+//    need it.
+//  - by cell: in the row of the particle whose cell comes first (the same cell: the smaller
+//    row), so each particle looks through its own cell and the 13 after it, half the candidates
+//    and no id read. A pair's roles may swap at a rebuild; its state must then be antisymmetric
+//    (a sphere's spring: the other particle's spring is its negative) and the carry finds it in
+//    the partner's old row.
+// A full list holds each pair from both sides.
 //
 // Lists are typed: a classifier puts every pair into one of NT lists (for instance sphere–sphere,
 // sphere–superquadric, superquadric–superquadric), each evaluated by its own kernel. The lists
@@ -36,7 +44,7 @@ struct SingleListType {
 };
 
 // Visits every candidate partner j of particle i within the cutoff r_i + r_j + skin (half list:
-// only partners with a larger id).
+// only partners with a larger id, or by_cell only those in a later cell or later in i's own).
 template <class Real, class Exec, class XView, class IdView, class RadiusFn>
 struct PairStencil {
   XView x;
@@ -46,6 +54,7 @@ struct PairStencil {
   Domain<Real> domain;
   CellGrid<Real, Exec> g;
   bool half;
+  bool by_cell = false;  // a half list's owner by cell order, not by id (above)
 
   // Distances in the positions' own precision (double positions in a float run).
   using P = std::remove_const_t<typename XView::value_type>;
@@ -55,7 +64,9 @@ struct PairStencil {
     const Domain<P> pd = domain_cast<P>(domain);
     const Vec3<P> xi = load3<P>(x, i);
     const Real ri = radius_of(i);
-    const std::int64_t idi = id(i);
+    const bool forward = half && by_cell;
+    const bool by_id = half && !by_cell;
+    const std::int64_t idi = by_id ? std::int64_t(id(i)) : std::int64_t(0);
     const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
     const int c = g.cell_of(i);
     const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
@@ -66,12 +77,14 @@ struct PairStencil {
         int y = cy + dy;
         if (g.periodic[1]) y = (y + ny) % ny; else if (y < 0 || y >= ny) continue;
         for (int dx = -1; dx <= 1; ++dx) {
+          const int order = (dz * 3 + dy) * 3 + dx;  // < 0: a cell before i's, 0: i's own
+          if (forward && order < 0) continue;
           int xx = cx + dx;
           if (g.periodic[0]) xx = (xx + nx) % nx; else if (xx < 0 || xx >= nx) continue;
           const int cc = g.index(xx, y, z);
           for (int k = g.offsets(cc); k < g.offsets(cc + 1); ++k) {
             const int j = g.sorted(k);
-            if (j == i || (half && id(j) <= idi)) continue;
+            if (j == i || (by_id && id(j) <= idi) || (forward && order == 0 && j < i)) continue;
             const Real cut = ri + radius_of(j) + skin;
             const Vec3<Real> d(pd.separation(xi, load3<P>(x, j)));
             if (norm2(d) < cut * cut) f(j);
@@ -93,11 +106,11 @@ struct ListViews {
 // radius of particle i, id(i) its persistent id. Storage is kept between builds (it grows by a
 // quarter when it must), so a rebuild allocates nothing in the steady state. Only the lists whose
 // bit is set in owner_lists get the owner of each entry (pair-parallel kernels need it; row
-// kernels do not, and it costs 4 B an entry).
+// kernels do not, and it costs 4 B an entry). by_cell: a half list's owners by cell (above).
 template <int NT, class Real, class Exec, class XView, class IdView, class RadiusFn, class TypeFn>
 void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const RadiusFn& radius_of, const TypeFn& type_of,
                                 Real skin, const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half,
-                                NeighborList<Exec>* lists, unsigned owner_lists = ~0u) {
+                                NeighborList<Exec>* lists, unsigned owner_lists = ~0u, bool by_cell = false) {
   using mem = typename Exec::memory_space;
   detail::ListViews<NT, Exec> off, nb, own;
   for (int t = 0; t < NT; ++t) {
@@ -111,7 +124,7 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
     }
     off.v[t] = l.offsets;
   }
-  const PairStencil<Real, Exec, XView, IdView, RadiusFn> stencil{x, id, radius_of, skin, dom, grid, half};
+  const PairStencil<Real, Exec, XView, IdView, RadiusFn> stencil{x, id, radius_of, skin, dom, grid, half, by_cell};
   Kokkos::parallel_for(
       "tumbler::nl_count", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
         int count[NT];
@@ -163,8 +176,8 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
 template <class Real, class Exec, class XView, class IdView, class RadiusFn>
 void build_neighbor_list(const XView& x, const IdView& id, int n, const RadiusFn& radius_of, Real skin,
                          const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half, NeighborList<Exec>& list,
-                         bool with_owner = true) {
-  build_typed_neighbor_lists<1>(x, id, n, radius_of, SingleListType{}, skin, dom, grid, half, &list, with_owner ? 1u : 0u);
+                         bool with_owner = true, bool by_cell = false) {
+  build_typed_neighbor_lists<1>(x, id, n, radius_of, SingleListType{}, skin, dom, grid, half, &list, with_owner ? 1u : 0u, by_cell);
 }
 
 }  // namespace tumbler

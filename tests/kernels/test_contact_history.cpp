@@ -113,9 +113,12 @@ TYPED_TEST(ContactHistoryTest, SpringResetsWhenContactOpens) {
 // to the damping part alone, gamma_t v_t ~ 0.1 mu F_n, for hundreds of steps.
 struct SwapRun {
   std::vector<double> ft;  // |tangential force on A| per step
+  std::vector<Vec3<double>> ft_dir;  // its direction
+  int owner_swaps = 0;     // steps after which the pair's state was held by the other particle
   double coulomb = 0;      // mu |F_n| (constant: fixed overlap, no normal velocity)
   int swaps = 0;           // steps after which A's and B's index order had changed
   std::int64_t lost = -1, carried = 0, rebuilds = 0;
+  int last_owner = -1;
 };
 
 template <class Real, class Exec>
@@ -163,6 +166,16 @@ SwapRun swapping_pair(Accumulation acc) {
     const Vec3<double> fa{double(hf(ia, 0)), double(hf(ia, 1)), double(hf(ia, 2))};
     const double fn = dot(fa, n);
     out.ft.push_back(norm(fa - fn * n));
+    out.ft_dir.push_back(normalized(fa - fn * n));
+    // Which particle holds the pair's state (a half list by cell hands it over as the pair
+    // crosses cell rows; a half list by id never does).
+    const RunState st = sim.state();
+    for (std::size_t c = 0; c < st.history.owner_id.size(); ++c) {
+      if (st.history.partner_id[c] < 0 || acc == Accumulation::Full) continue;
+      const int owner = int(st.history.owner_id[c]);
+      if (out.last_owner >= 0 && owner != out.last_owner) out.owner_swaps += 1;
+      out.last_owner = owner;
+    }
     out.coulomb = 0.5 * std::fabs(fn);
     const int order = ia < ib ? 0 : 1;
     if (prev_order >= 0 && order != prev_order) out.swaps += 1;
@@ -192,6 +205,13 @@ TYPED_TEST(ContactHistoryTest, SlidingPairKeepsItsSpringWhenASortSwapsItsIndices
     double worst = 0;
     for (std::size_t k = 1000; k < r.ft.size(); ++k) worst = std::max(worst, std::fabs(r.ft[k] - r.coulomb) / r.coulomb);
     EXPECT_LE(worst, 1e-9) << "friction force left the Coulomb limit (spring lost at a swap?)";
+    // The spheres-only half lists take owners by cell: the pair's state changed hands, and came
+    // across negated (a spring taken with the wrong sign would turn the friction force round,
+    // leaving its size at the limit): its direction holds to round-off once saturated.
+    if (acc != Accumulation::Full) EXPECT_GE(r.owner_swaps, 2) << "the pair never changed owner";
+    double turn = 0;
+    for (std::size_t k = 1000; k < r.ft_dir.size(); ++k) turn = std::max(turn, 1.0 - dot(r.ft_dir[k], r.ft_dir[1000]));
+    EXPECT_LE(turn, 1e-12) << "the friction force turned (a spring carried with the wrong sign?)";
     // Half and full lists: the same forces after every sort (1e-12 relative: summation order).
     if (reference.empty()) reference = r.ft;
     for (std::size_t k = 0; k < r.ft.size(); ++k)

@@ -191,8 +191,15 @@ void Simulation<Real, Exec, HasSQ>::import_pair_history(const RunState& s, const
       for (int i = 0; i < ni; ++i)
         for (int k = off(i); k < off(i + 1); ++k) {
           auto it = lookup.find({id[std::size_t(i)], id[std::size_t(nb(k))]});
+          Real sign = Real(1);
+          // A half list may hold the pair the other way round from the run that wrote it (owners
+          // by cell, or by id before): a spring seen from the other side is its negative.
+          if (it == lookup.end() && l.half) {
+            it = lookup.find({id[std::size_t(nb(k))], id[std::size_t(i)]});
+            sign = Real(-1);
+          }
           if (it == lookup.end()) continue;
-          for (int c = 0; c < 3; ++c) hv(k, c) = value(it->second, c);
+          for (int c = 0; c < 3; ++c) hv(k, c) = sign * value(it->second, c);
         }
       Kokkos::deep_copy(spring, hv);
     } else if constexpr (HasSQ) {
