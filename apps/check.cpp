@@ -3,10 +3,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "apps/commands.hpp"
 #include "apps/driver/scene_summary.hpp"
+#include "core/error.hpp"
+#include "io/ensemble.hpp"
 #include "io/initial_state.hpp"
 #include "io/scene_reader.hpp"
 #include "kernels/engine/engine.hpp"
@@ -14,8 +18,32 @@
 
 namespace tumbler::app {
 
+namespace {
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path, "cannot open the scene file", "the path of a readable TOML scene file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// An ensemble's members: how they were made and each one's values. Returns the first member's scene.
+Scene list_members(const io::Ensemble& e, const std::string& path) {
+  fmt::print("ensemble {}: {} members ({} parameter set(s) x {} seed(s), mode {}), each run as its own scene\n", path, e.members.size(),
+             e.sets, e.replicas, e.mode);
+  const std::size_t shown = std::min<std::size_t>(e.members.size(), 40);
+  for (std::size_t k = 0; k < shown; ++k) fmt::print("  {}  {}\n", e.members[k].name(), e.members[k].describe());
+  if (shown < e.members.size()) fmt::print("  ... and {} more (members.csv in the run's folder lists them all)\n", e.members.size() - shown);
+  fmt::print("every member's scene is valid; the first one in detail:\n");
+  return io::parse_scene(e.members.front().scene_text, path + " [" + e.members.front().name() + "]");
+}
+}  // namespace
+
 int cmd_check(const std::string& path, const std::string& backend, int sample_steps) {
-  const Scene scene = io::load_scene(path);
+  const std::string text = read_text(path);
+  io::Ensemble ensemble;
+  if (io::has_ensemble(text, path)) ensemble = io::expand_ensemble(text, path);
+  const Scene scene = ensemble.enabled ? list_members(ensemble, path) : io::parse_scene(text, path);
   const ModelTables t = build_model_tables(scene);
   std::vector<double> masses;
   for (const auto& s : t.species) masses.push_back(s.mass);
@@ -24,7 +52,7 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
   std::vector<std::int64_t> given(inserted.size(), 0), counts = inserted;
   for (const auto& p : scene.particles) given[std::size_t(p.species)] += 1;
   for (std::size_t k = 0; k < counts.size(); ++k) counts[k] += given[k];
-  fmt::print("scene {}: valid\n", path);
+  fmt::print("scene {}: valid\n", ensemble.enabled ? path + " [" + ensemble.members.front().name() + "]" : path);
   std::int64_t total = 0;
   double total_mass = 0;
   for (std::size_t k = 0; k < counts.size(); ++k) {
@@ -135,6 +163,9 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
     const double est = double(steps) * double(total) / rate;
     fmt::print("  sample: {} steps with {} particles in {:.2f} s on {} = {:.3g} particle-steps/s; estimated run time {:.1f} min ({:.2f} h)\n",
                sample_steps, engine->size(), wall, engine->backend(), rate, est / 60, est / 3600);
+    if (ensemble.enabled)
+      fmt::print("  the ensemble's {} members, one after another: about {:.2f} h\n", ensemble.members.size(),
+                 est * double(ensemble.members.size()) / 3600);
   }
   return finish();
 }

@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   run->add_option("--backend,-b", ro.backend, "serial, openmp or cuda (default: the fastest compiled in)")
       ->check(CLI::IsMember({"serial", "openmp", "cuda"}));
   run->add_option("--threads,-t", threads, threads_help)->check(CLI::PositiveNumber);
-  run->add_option("--resume,-r", ro.resume, "continue from this checkpoint (checkpoint.h5 of an earlier run)")->check(CLI::ExistingFile);
+  run->add_option("--resume,-r", ro.resume, "continue from this checkpoint (checkpoint.h5 of an earlier run; for an ensemble, its output folder)")->check(CLI::ExistingPath);
   run->add_flag("--quiet,-q", ro.quiet, "no live progress line");
   run->add_option("--stop-after", ro.stop_after, "stop cleanly with a checkpoint after this many wall-clock seconds");
 

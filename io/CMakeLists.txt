@@ -12,5 +12,5 @@ endif()
 # Kokkos, nvcc_wrapper hands them to the host compiler alone.
 if(Kokkos_CXX_COMPILER_ID STREQUAL "NVIDIA")
   set_source_files_properties(scene_reader.cpp toml_section.cpp scene_tables_model.cpp scene_tables_geometry.cpp
-                              scene_checks.cpp PROPERTIES COMPILE_OPTIONS --host-only)
+                              scene_checks.cpp ensemble.cpp PROPERTIES COMPILE_OPTIONS --host-only)
 endif()

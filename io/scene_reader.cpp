@@ -31,6 +31,9 @@ Scene parse_scene(const std::string& text, const std::string& source_name) {
     throw Error(fmt::format("{}:{}:{}", source_name, b.line, b.column),
                 std::string("malformed TOML: ") + std::string(e.description()), "TOML v1.0 syntax (https://toml.io)");
   }
+  if (const toml::node* en = root.get("ensemble"))
+    throw Error(ctx.where("ensemble", en->source().begin.line), "an ensemble of scenes, not one scene",
+                "`tumbler check` or `tumbler run` on the file, which expand its members (docs/scenes.md, [ensemble])");
   Scene sc;
   sc.source_path = source_name;
   sc.source_text = text;

@@ -1,0 +1,137 @@
+// `tumbler run` on an ensemble scene, as a user meets it: every member in its own folder with
+// its own scene (which, run alone, gives the member's result bit for bit on Serial), the
+// members' values in members.csv, a stopped ensemble resumed from its folder to the result of an
+// uninterrupted one, and `tumbler check` listing the members.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "apps/tumbler_cli.hpp"
+#include "core/state.hpp"
+#include "io/checkpoint.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using tumbler::test::Result;
+
+Result run(const std::string& args) { return tumbler::test::run_tumbler(args); }
+
+// 40 beads poured into a small turning drum; two frictions, two seeds.
+const char* const kEnsemble = R"(
+[simulation]
+dt = 2e-5
+end_time = 0.03
+seed = 3
+
+[[material]]
+name = "glass"
+youngs_modulus = 5e6
+
+[interaction_default]
+friction = 0.3
+
+[[species]]
+name = "bead"
+radius = 0.002
+count = 40
+
+[wall.drum]
+radius = 0.02
+length = 0.012
+period = 0.5
+
+[insertion]
+region = { type = "cylinder", center = [0, 0, 0], axis = [0, 1, 0], radius = 0.017, length = 0.011 }
+batch_size = 20
+every_steps = 250
+
+[output]
+every = 0.01
+
+[ensemble]
+replicas = 2
+
+[ensemble.vary]
+"interaction_default.friction" = [0.1, 0.8]
+)";
+
+fs::path write_scene(const fs::path& dir, const std::string& text) {
+  const fs::path p = dir / "sweep.toml";
+  std::ofstream(p) << text;
+  return p;
+}
+
+// The particles' positions of a checkpoint.
+std::vector<double> positions(const fs::path& ckpt) {
+  const tumbler::RunState s = tumbler::io::read_checkpoint(ckpt.string());
+  std::vector<double> x;
+  for (std::size_t i = 0; i < s.particles.n; ++i)
+    for (int d = 0; d < 3; ++d) x.push_back(s.particles.x(i, d));
+  return x;
+}
+
+double end_time(const fs::path& ckpt) { return tumbler::io::read_checkpoint(ckpt.string()).time; }
+
+TEST(EnsembleRun, EveryMemberRunsInItsOwnFolderAndAloneGivesTheSameBits) {
+  const fs::path dir = tumbler::test::fresh_dir("ensemble", "members");
+  const fs::path scene = write_scene(dir, kEnsemble);
+  const Result r = run("run " + scene.string() + " --out " + (dir / "out").string() + " --backend serial --quiet");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  std::ifstream csv(dir / "out" / "members.csv");
+  const std::string text((std::istreambuf_iterator<char>(csv)), {});
+  EXPECT_EQ(text, "member,set,replica,seed,interaction_default.friction\n0,0,0,3,0.1\n1,0,1,4,0.1\n2,1,0,3,0.8\n3,1,1,4,0.8\n");
+  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+    EXPECT_TRUE(fs::exists(dir / "out" / m / "trajectory.h5")) << m;
+    EXPECT_NEAR(end_time(dir / "out" / m / "checkpoint.h5"), 0.03, 1e-12) << m;
+  }
+  // A member's scene, run alone, is that member.
+  const Result alone = run("run " + (dir / "out" / "member_002" / "scene.toml").string() + " --out " + (dir / "alone").string() +
+                           " --backend serial --quiet");
+  ASSERT_EQ(alone.rc, 0) << alone.out;
+  EXPECT_EQ(positions(dir / "alone" / "checkpoint.h5"), positions(dir / "out" / "member_002" / "checkpoint.h5"));
+  // The members are different runs: another seed, another friction.
+  const auto a = positions(dir / "out" / "member_000" / "checkpoint.h5");
+  EXPECT_NE(a, positions(dir / "out" / "member_001" / "checkpoint.h5"));
+  EXPECT_NE(a, positions(dir / "out" / "member_002" / "checkpoint.h5"));
+}
+
+TEST(EnsembleRun, AStoppedEnsembleResumesFromItsFolderToTheUninterruptedResult) {
+  const fs::path dir = tumbler::test::fresh_dir("ensemble", "resume");
+  const fs::path scene = write_scene(dir, kEnsemble);
+  ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "ref").string() + " --backend serial --quiet").rc, 0);
+  // Stopped at once (the first member's first chunk), then resumed twice: the second resume
+  // finds every member finished and changes nothing.
+  const Result stopped = run("run " + scene.string() + " --out " + (dir / "x").string() + " --backend serial --quiet --stop-after 0");
+  EXPECT_EQ(stopped.rc, 130) << stopped.out;
+  EXPECT_NE(stopped.out.find("--resume " + (dir / "x").string()), std::string::npos) << stopped.out;
+  EXPECT_FALSE(fs::exists(dir / "x" / "member_001")) << "the ensemble went on after a stop";
+  for (int k = 0; k < 2; ++k) {
+    const Result resumed = run("run " + scene.string() + " --resume " + (dir / "x").string() + " --backend serial --quiet");
+    ASSERT_EQ(resumed.rc, 0) << resumed.out;
+  }
+  for (const char* m : {"member_000", "member_001", "member_002", "member_003"})
+    EXPECT_EQ(positions(dir / "x" / m / "checkpoint.h5"), positions(dir / "ref" / m / "checkpoint.h5")) << m;
+  // An ensemble resumes from its folder, not from one member's checkpoint.
+  const Result one = run("run " + scene.string() + " --resume " + (dir / "x" / "member_000" / "checkpoint.h5").string() + " --quiet");
+  EXPECT_EQ(one.rc, 1);
+  EXPECT_NE(one.out.find("resumes from its output folder"), std::string::npos) << one.out;
+}
+
+TEST(EnsembleRun, CheckListsTheMembersAndTheirValues) {
+  const fs::path dir = tumbler::test::fresh_dir("ensemble", "check");
+  const fs::path scene = write_scene(dir, kEnsemble);
+  const Result r = run("check " + scene.string() + " --sample-steps 0");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("4 members (2 parameter set(s) x 2 seed(s), mode zip)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("member_003  interaction_default.friction = 0.8, seed = 4"), std::string::npos) << r.out;
+  const Result bad = run("check " + write_scene(dir, std::string(kEnsemble) + "\"simulation.dt\" = [1e-5, 2e-5]\n").string());
+  EXPECT_EQ(bad.rc, 1);
+  EXPECT_NE(bad.out.find("simulation.dt"), std::string::npos) << bad.out;
+  EXPECT_NE(bad.out.find("one clock"), std::string::npos) << bad.out;
+}
+
+}  // namespace
