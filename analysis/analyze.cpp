@@ -218,7 +218,9 @@ Measures measure_frames(const io::Trajectory& traj, const DrumFrame& frame, cons
 
 }  // namespace
 
-int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
+int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) { return analyze_run(run_dir, opt, nullptr); }
+
+int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt, RunSeries* series) {
   const fs::path dir(run_dir);
   RunSetup run;
   run.traj_path = dir / "trajectory.h5";
@@ -244,6 +246,15 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt) {
     fmt::print("tumbler analyze: {} frames of {} -> {}\n", m.series.index.size(), run.traj_path.string(),
                run.out_dir.string());
   if (opt.plots) detail::write_plots(run, opt);
+  if (series) {
+    const auto& ser = m.series;
+    series->time = ser.time;
+    series->revolutions = ser.revolutions;
+    series->angle_all = ser.angle_all;
+    series->radial_index = ser.radial_index;
+    series->axial_ratio = ser.axial_ratio;
+    series->lacey = ser.lacey;
+  }
   return 0;
 }
 

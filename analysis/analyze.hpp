@@ -41,4 +41,22 @@ struct AnalyzeOptions {
 // Throws tumbler::Error when the trajectory cannot be read or the outputs cannot be written.
 int analyze_run(const std::string& run_dir, const AnalyzeOptions& options = {});
 
+// Per frame, the measures an ensemble's statistics are made of (analysed frames in order).
+struct RunSeries {
+  std::vector<double> time, revolutions;
+  std::vector<double> angle_all;     // dynamic angle of repose of the whole bed (deg)
+  std::vector<double> radial_index;  // radial segregation index (thesis eq. 4.2)
+  std::vector<double> axial_ratio;   // axial segregation ratio (thesis eq. 4.1)
+  std::vector<double> lacey;         // Lacey mixing index
+};
+// analyze_run, handing back the series too.
+int analyze_run(const std::string& run_dir, const AnalyzeOptions& options, RunSeries* series);
+
+// An ensemble's output folder (members.csv, member_NNN/, as `tumbler run` writes it): every
+// member analysed as a run (DIR/member_NNN/analysis/, without per-member plots), then every
+// measure across members into DIR/ensemble_analysis/ (docs/analysis.md): per member its mean
+// over the second half of the run, per parameter set the mean and standard error over its
+// replicas, per set the series' mean and standard error frame by frame, and plots.
+int analyze_ensemble(const std::string& dir, const AnalyzeOptions& options = {});
+
 }  // namespace tumbler::analysis

@@ -46,7 +46,9 @@ std::string self_dir() {
 }
 }  // namespace
 
-std::string locate_plot_script(const std::string& source_dir) {
+std::string locate_plot_script(const std::string& source_dir) { return locate_script("plot_analysis.py", source_dir); }
+
+std::string locate_script(const std::string& name, const std::string& source_dir) {
   std::vector<fs::path> dirs;
   if (const char* e = std::getenv("TUMBLER_SCRIPTS_DIR")) dirs.emplace_back(e);
   const std::string self = self_dir();
@@ -55,7 +57,7 @@ std::string locate_plot_script(const std::string& source_dir) {
   if (const char* e = std::getenv("TUMBLER_SOURCE_DIR")) dirs.push_back(fs::path(e) / "scripts");
   for (const auto& d : dirs) {
     std::error_code ec;
-    const fs::path p = d / "plot_analysis.py";
+    const fs::path p = d / name;
     if (fs::is_regular_file(p, ec)) return fs::weakly_canonical(p, ec).string();
   }
   return {};
@@ -76,11 +78,15 @@ std::string missing_python_packages(const std::string& python) {
 
 PlotResult plot_analysis(const std::string& analysis_h5, const std::string& out_dir, const std::string& source_dir,
                          const std::string& python) {
+  return run_plot_script("plot_analysis.py", {analysis_h5, "--out", out_dir}, source_dir, python);
+}
+
+PlotResult run_plot_script(const std::string& name, const std::vector<std::string>& args, const std::string& source_dir,
+                           const std::string& python) {
   PlotResult r;
-  const std::string script = locate_plot_script(source_dir);
+  const std::string script = locate_script(name, source_dir);
   if (script.empty()) {
-    r.message =
-        "scripts/plot_analysis.py not found (set TUMBLER_SCRIPTS_DIR, or TUMBLER_SOURCE_DIR to the source checkout)";
+    r.message = "scripts/" + name + " not found (set TUMBLER_SCRIPTS_DIR, or TUMBLER_SOURCE_DIR to the source checkout)";
     return r;
   }
   const std::string missing = missing_python_packages(python);
@@ -88,7 +94,9 @@ PlotResult plot_analysis(const std::string& analysis_h5, const std::string& out_
     r.message = missing;
     return r;
   }
-  const int rc = run_process({python, script, analysis_h5, "--out", out_dir}, false);
+  std::vector<std::string> argv{python, script};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const int rc = run_process(argv, false);
   r.ok = rc == 0;
   r.message = r.ok ? script : script + " exited with status " + std::to_string(rc);
   return r;

@@ -1,3 +1,5 @@
+#include <filesystem>
+
 #include "analysis/analyze.hpp"
 #include "apps/commands.hpp"
 
@@ -11,6 +13,8 @@ int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride,
   o.plots = plots;
   o.frame_stride = stride;
   o.source_dir = TUMBLER_SOURCE_DIR;
+  // An ensemble's output folder: every member, then the statistics across them.
+  if (std::filesystem::exists(std::filesystem::path(dir) / "members.csv")) return analysis::analyze_ensemble(dir, o);
   return analysis::analyze_run(dir, o);
 }
 

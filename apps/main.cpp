@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   int bins = 100, stride = 1;
   bool no_plots = false;
   auto* analyze = app.add_subcommand("analyze", "Segregation measures, space-time maps and plots of a run directory");
-  analyze->add_option("dir", adir, "run directory holding trajectory.h5")->required()->check(CLI::ExistingDirectory);
+  analyze->add_option("dir", adir, "run directory holding trajectory.h5, or an ensemble's output folder (members.csv)")->required()->check(CLI::ExistingDirectory);
   analyze->add_option("--axial-bins", bins, "axial bins of the segregation ratio and space-time maps")->check(CLI::PositiveNumber);
   analyze->add_option("--stride", stride, "analyse every k-th frame")->check(CLI::PositiveNumber);
   analyze->add_flag("--no-plots", no_plots, "write the numbers only");

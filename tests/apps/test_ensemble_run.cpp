@@ -1,12 +1,17 @@
 // `tumbler run` on an ensemble scene, as a user meets it: every member in its own folder with
 // its own scene (which, run alone, gives the member's result bit for bit on Serial), the
 // members' values in members.csv, a stopped ensemble resumed from its folder to the result of an
-// uninterrupted one, and `tumbler check` listing the members.
+// uninterrupted one, `tumbler check` listing the members, and `tumbler analyze` giving each
+// parameter set's mean and standard error over its members.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "apps/tumbler_cli.hpp"
 #include "core/state.hpp"
@@ -74,6 +79,28 @@ std::vector<double> positions(const fs::path& ckpt) {
   return x;
 }
 
+// A CSV's rows (comment lines left out), split at commas.
+std::vector<std::vector<std::string>> csv_rows(const fs::path& p) {
+  std::ifstream in(p);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) f.push_back(cell);
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+std::size_t column(const std::vector<std::string>& head, const std::string& name) {
+  const auto it = std::find(head.begin(), head.end(), name);
+  EXPECT_NE(it, head.end()) << name;
+  return std::size_t(it - head.begin());
+}
+
 double end_time(const fs::path& ckpt) { return tumbler::io::read_checkpoint(ckpt.string()).time; }
 
 TEST(EnsembleRun, EveryMemberRunsInItsOwnFolderAndAloneGivesTheSameBits) {
@@ -97,6 +124,26 @@ TEST(EnsembleRun, EveryMemberRunsInItsOwnFolderAndAloneGivesTheSameBits) {
   const auto a = positions(dir / "out" / "member_000" / "checkpoint.h5");
   EXPECT_NE(a, positions(dir / "out" / "member_001" / "checkpoint.h5"));
   EXPECT_NE(a, positions(dir / "out" / "member_002" / "checkpoint.h5"));
+
+  // Analysis across members: each set's mean and standard error are those of its members'
+  // second-half means (two replicas: mean (a + b) / 2, standard error |a - b| / 2).
+  const Result an = run("analyze " + (dir / "out").string() + " --no-plots");
+  ASSERT_EQ(an.rc, 0) << an.out;
+  EXPECT_TRUE(fs::exists(dir / "out" / "member_003" / "analysis" / "angle_of_repose.csv"));
+  const auto members = csv_rows(dir / "out" / "ensemble_analysis" / "ensemble_members.csv");
+  const auto sets = csv_rows(dir / "out" / "ensemble_analysis" / "ensemble_sets.csv");
+  ASSERT_EQ(members.size(), 5u);  // header and four members
+  ASSERT_EQ(sets.size(), 3u);     // header and two sets
+  const std::size_t angle_m = column(members[0], "angle_of_repose_deg");
+  const std::size_t angle_mean = column(sets[0], "angle_of_repose_deg_mean"), angle_se = column(sets[0], "angle_of_repose_deg_se");
+  for (int s = 0; s < 2; ++s) {
+    const double x = std::stod(members[std::size_t(1 + 2 * s)][angle_m]), y = std::stod(members[std::size_t(2 + 2 * s)][angle_m]);
+    ASSERT_TRUE(std::isfinite(x) && std::isfinite(y));
+    EXPECT_NEAR(std::stod(sets[std::size_t(1 + s)][angle_mean]), 0.5 * (x + y), 1e-6 * (1 + std::fabs(x)));
+    EXPECT_NEAR(std::stod(sets[std::size_t(1 + s)][angle_se]), 0.5 * std::fabs(x - y), 1e-6 * (1 + std::fabs(x)));
+    EXPECT_EQ(sets[std::size_t(1 + s)][column(sets[0], "replicas")], "2");
+  }
+  EXPECT_EQ(sets[2][column(sets[0], "interaction_default.friction")], "0.8");
 }
 
 TEST(EnsembleRun, AStoppedEnsembleResumesFromItsFolderToTheUninterruptedResult) {
