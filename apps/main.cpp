@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
   run->add_option("--resume,-r", ro.resume, "continue from this checkpoint (checkpoint.h5 of an earlier run; for an ensemble, its output folder)")->check(CLI::ExistingPath);
   run->add_flag("--quiet,-q", ro.quiet, "no live progress line");
   run->add_option("--stop-after", ro.stop_after, "stop cleanly with a checkpoint after this many wall-clock seconds");
+  run->add_option("--jobs,-j", ro.jobs, "an ensemble's members run this many at once, each a process on one thread of the Serial backend (default 1: one after another)")
+      ->check(CLI::PositiveNumber);
 
   std::string check_scene, check_backend;
   int sample = 50;

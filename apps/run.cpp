@@ -9,8 +9,15 @@
 // `--resume OUT` continues it: members with a checkpoint resume from it (a finished one to no
 // effect), the others start.
 #include <fmt/core.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -40,6 +47,79 @@ void write_text(const fs::path& p, const std::string& text) {
   if (!f) throw Error(p.string(), "cannot be written", "a writable output directory");
 }
 
+// The members as child processes of this program, `jobs` at a time, each `tumbler run` of the
+// member's scene on one thread of the Serial backend (two small beds on two cores beat one bed
+// on two threads: docs/performance.md), its output in member_NNN/console.txt. A stop request
+// (SIGINT, SIGTERM) reaches the running members, which write their checkpoints; no new member
+// starts. Returns 0, kExitUnstable (some member unstable), kExitInterrupted or kExitError.
+int run_members_at_once(const RunOptions& o, const io::Ensemble& e, const std::vector<RunOptions>& runs, std::vector<std::string>& unstable) {
+  std::error_code ec;
+  const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
+  if (ec) throw Error("--jobs", "cannot find this program (/proc/self/exe) to start the members", "--jobs 1");
+  std::map<pid_t, std::size_t> running;
+  std::size_t next = 0;
+  int worst = kExitOk;  // kExitInterrupted / kExitError once a member stopped or failed
+  bool forwarded = false;
+  while (next < runs.size() || !running.empty()) {
+    const int sig = driver::stop_signal();
+    if (sig != 0 && !forwarded) {
+      for (const auto& [pid, k] : running) kill(pid, sig);
+      forwarded = true;
+    }
+    while (running.size() < std::size_t(o.jobs) && next < runs.size() && sig == 0 && worst == kExitOk) {
+      const std::size_t k = next++;
+      const RunOptions& r = runs[k];
+      std::vector<std::string> argv{self, "run", r.scene, "--out", r.out, "--backend", "serial", "--threads", "1", "--quiet"};
+      if (!r.resume.empty()) { argv.push_back("--resume"); argv.push_back(r.resume); }
+      if (o.stop_after >= 0) { argv.push_back("--stop-after"); argv.push_back(fmt::format("{}", o.stop_after)); }
+      const std::string console = (fs::path(r.out) / "console.txt").string();
+      const pid_t pid = fork();
+      if (pid < 0) throw Error("--jobs", "cannot start a member process", "--jobs 1");
+      if (pid == 0) {
+        std::FILE* f = std::fopen(console.c_str(), "w");
+        if (f) { dup2(fileno(f), 1); dup2(fileno(f), 2); }
+        setenv("OMP_NUM_THREADS", "1", 1);
+        std::vector<char*> args;
+        for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+        args.push_back(nullptr);
+        execv(self.c_str(), args.data());
+        _exit(127);
+      }
+      running[pid] = k;
+      fmt::print(stderr, "ensemble: started {} ({}), {} of {}\n", e.members[k].name(), e.members[k].describe(), k + 1, runs.size());
+    }
+    if (running.empty()) break;
+    // Polled, so that a stop request sent to this process alone reaches the members at once.
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid == 0 || (pid < 0 && errno == EINTR)) {
+      usleep(50000);
+      continue;
+    }
+    if (pid < 0) throw Error("--jobs", std::string("waiting for the members failed: ") + std::strerror(errno));
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const io::EnsembleMember& m = e.members[it->second];
+    running.erase(it);
+    const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (rc == kExitOk) {
+      fmt::print(stderr, "ensemble: {} finished\n", m.name());
+    } else if (rc == kExitUnstable) {
+      unstable.push_back(m.name() + " (" + m.describe() + ")");
+      fmt::print(stderr, "ensemble: {} stopped by the stability guard (its run.log says where); the others go on\n", m.name());
+    } else if (rc == kExitInterrupted || rc == 143) {
+      fmt::print(stderr, "ensemble: {} stopped with a checkpoint\n", m.name());
+      if (worst == kExitOk) worst = rc;
+    } else {
+      fmt::print(stderr, "ensemble: {} failed (exit {}); {}/console.txt says why\n", m.name(), rc, runs[0].out.empty() ? "" : fs::path(runs[0].out).parent_path().string() + "/" + m.name());
+      worst = kExitError;
+    }
+  }
+  if (worst != kExitOk) return worst;
+  if (driver::stop_signal() != 0) return driver::stop_signal() == SIGTERM ? 143 : kExitInterrupted;
+  return unstable.empty() ? kExitOk : kExitUnstable;
+}
+
 int run_ensemble(const RunOptions& o, const io::Ensemble& e) {
   std::string out = o.out;
   if (!o.resume.empty()) {
@@ -61,12 +141,12 @@ int run_ensemble(const RunOptions& o, const io::Ensemble& e) {
   fs::create_directories(out, ec);
   if (ec) throw Error("--out " + out, "cannot be created: " + ec.message(), "a path under a directory you can write to");
   write_text(fs::path(out) / "members.csv", io::ensemble_members_csv(e));
-  fmt::print(stderr, "ensemble {}: {} members, one after another, into {}\n", o.scene, e.members.size(), out);
-  std::vector<std::string> unstable;
+  // Each member's folder, scene and (on a resume) checkpoint.
+  std::vector<RunOptions> runs;
   for (const io::EnsembleMember& m : e.members) {
     const fs::path dir = fs::path(out) / m.name();
     fs::create_directories(dir, ec);
-    if (ec) throw Error((dir).string(), "cannot be created: " + ec.message(), "a writable output directory");
+    if (ec) throw Error(dir.string(), "cannot be created: " + ec.message(), "a writable output directory");
     const fs::path scene = dir / "scene.toml";
     const fs::path ckpt = dir / "checkpoint.h5";
     RunOptions mo = o;
@@ -74,15 +154,34 @@ int run_ensemble(const RunOptions& o, const io::Ensemble& e) {
     mo.out = dir.string();
     mo.resume = (!o.resume.empty() && fs::exists(ckpt)) ? ckpt.string() : std::string();
     if (mo.resume.empty() || !fs::exists(scene)) write_text(scene, m.scene_text);
-    fmt::print(stderr, "ensemble: {} of {}: {} ({})\n", m.index + 1, e.members.size(), m.name(), m.describe());
-    driver::RunDriver run(mo);
-    const int rc = run.run();
-    if (rc == kExitUnstable) {
-      unstable.push_back(m.name() + " (" + m.describe() + ")");
-      fmt::print(stderr, "ensemble: {} stopped by the stability guard (its run.log says where); the others go on\n", m.name());
-    } else if (rc != kExitOk) {
-      fmt::print(stderr, "ensemble: stopped at {}; resume the ensemble with: tumbler run {} --resume {}\n", m.name(), o.scene, out);
+    runs.push_back(mo);
+  }
+  std::vector<std::string> unstable;
+  const auto stopped = [&](const io::EnsembleMember& m) {
+    fmt::print(stderr, "ensemble: stopped at {}; resume the ensemble with: tumbler run {} --resume {}\n", m.name(), o.scene, out);
+  };
+  if (o.jobs > 1) {
+    fmt::print(stderr, "ensemble {}: {} members, {} at a time (each a process on one Serial thread; its output in member_NNN/console.txt), into {}\n",
+               o.scene, e.members.size(), o.jobs, out);
+    const int rc = run_members_at_once(o, e, runs, unstable);
+    if (rc != kExitOk && rc != kExitUnstable) {
+      fmt::print(stderr, "ensemble: stopped; resume the ensemble with: tumbler run {} --resume {}\n", o.scene, out);
       return rc;
+    }
+  } else {
+    fmt::print(stderr, "ensemble {}: {} members, one after another, into {}\n", o.scene, e.members.size(), out);
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      const io::EnsembleMember& m = e.members[k];
+      fmt::print(stderr, "ensemble: {} of {}: {} ({})\n", m.index + 1, e.members.size(), m.name(), m.describe());
+      driver::RunDriver run(runs[k]);
+      const int rc = run.run();
+      if (rc == kExitUnstable) {
+        unstable.push_back(m.name() + " (" + m.describe() + ")");
+        fmt::print(stderr, "ensemble: {} stopped by the stability guard (its run.log says where); the others go on\n", m.name());
+      } else if (rc != kExitOk) {
+        stopped(m);
+        return rc;
+      }
     }
   }
   if (!unstable.empty()) {

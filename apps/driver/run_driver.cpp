@@ -68,6 +68,8 @@ std::string human_time(double s) {
 
 }  // namespace
 
+int stop_signal() { return g_stop.load(); }
+
 void install_stop_signals() {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -31,6 +31,7 @@ struct RunOptions {
   std::string resume;       // checkpoint path
   bool quiet = false;       // no live progress line
   double stop_after = -1;   // wall seconds; checkpoint and stop (testing, batch queues)
+  int jobs = 1;             // an ensemble's members run at once (each a process on one Serial thread)
 };
 
 // Exit codes of a run.
@@ -40,6 +41,8 @@ inline constexpr int kRunInterrupted = 130; // SIGINT or --stop-after (SIGTERM: 
 
 // SIGINT and SIGTERM from here on only ask the running driver to stop (it writes a checkpoint).
 void install_stop_signals();
+// The signal that asked for a stop since then (SIGINT, SIGTERM), or 0.
+int stop_signal();
 
 // run.log, and stderr for what the user must see.
 class RunLog {

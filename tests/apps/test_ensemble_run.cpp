@@ -155,7 +155,7 @@ TEST(EnsembleRun, AStoppedEnsembleResumesFromItsFolderToTheUninterruptedResult) 
   const Result stopped = run("run " + scene.string() + " --out " + (dir / "x").string() + " --backend serial --quiet --stop-after 0");
   EXPECT_EQ(stopped.rc, 130) << stopped.out;
   EXPECT_NE(stopped.out.find("--resume " + (dir / "x").string()), std::string::npos) << stopped.out;
-  EXPECT_FALSE(fs::exists(dir / "x" / "member_001")) << "the ensemble went on after a stop";
+  EXPECT_FALSE(fs::exists(dir / "x" / "member_001" / "checkpoint.h5")) << "the ensemble went on after a stop";
   for (int k = 0; k < 2; ++k) {
     const Result resumed = run("run " + scene.string() + " --resume " + (dir / "x").string() + " --backend serial --quiet");
     ASSERT_EQ(resumed.rc, 0) << resumed.out;
@@ -166,6 +166,27 @@ TEST(EnsembleRun, AStoppedEnsembleResumesFromItsFolderToTheUninterruptedResult) 
   const Result one = run("run " + scene.string() + " --resume " + (dir / "x" / "member_000" / "checkpoint.h5").string() + " --quiet");
   EXPECT_EQ(one.rc, 1);
   EXPECT_NE(one.out.find("resumes from its output folder"), std::string::npos) << one.out;
+}
+
+// Two members at a time, each a process on one Serial thread: the same members, bit for bit,
+// and a stop ends them all with their checkpoints, resumed to the same result.
+TEST(EnsembleRun, MembersRunTwoAtATimeGiveTheSameResults) {
+  const fs::path dir = tumbler::test::fresh_dir("ensemble", "jobs");
+  const fs::path scene = write_scene(dir, kEnsemble);
+  ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "seq").string() + " --backend serial --quiet").rc, 0);
+  const Result par = run("run " + scene.string() + " --out " + (dir / "par").string() + " --jobs 2 --quiet");
+  ASSERT_EQ(par.rc, 0) << par.out;
+  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+    EXPECT_EQ(positions(dir / "par" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
+    EXPECT_TRUE(fs::exists(dir / "par" / m / "console.txt")) << m;
+  }
+  const Result stopped = run("run " + scene.string() + " --out " + (dir / "x").string() + " --jobs 2 --quiet --stop-after 0");
+  EXPECT_EQ(stopped.rc, 130) << stopped.out;
+  EXPECT_FALSE(fs::exists(dir / "x" / "member_002" / "checkpoint.h5")) << "a member started after the stop";
+  const Result resumed = run("run " + scene.string() + " --resume " + (dir / "x").string() + " --jobs 2 --quiet");
+  ASSERT_EQ(resumed.rc, 0) << resumed.out;
+  for (const char* m : {"member_000", "member_001", "member_002", "member_003"})
+    EXPECT_EQ(positions(dir / "x" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
 }
 
 TEST(EnsembleRun, CheckListsTheMembersAndTheirValues) {
