@@ -200,6 +200,9 @@ int cmd_run(const RunOptions& o) {
   driver::install_stop_signals();
   const std::string text = read_text(o.scene);
   if (io::has_ensemble(text, o.scene)) return run_ensemble(o, io::expand_ensemble(text, o.scene));
+  if (o.jobs > 1)
+    throw Error("--jobs " + std::to_string(o.jobs), o.scene + " is one scene, not an ensemble",
+                "--jobs with an [ensemble] scene (docs/scenes.md); the threads of one run: --threads");
   if (!o.resume.empty() && fs::is_directory(o.resume))
     throw Error("--resume " + o.resume, "is a folder", "the checkpoint file of the run, e.g. " + (fs::path(o.resume) / "checkpoint.h5").string());
   driver::RunDriver run(o);

@@ -196,6 +196,12 @@ TEST(EnsembleRun, CheckListsTheMembersAndTheirValues) {
   ASSERT_EQ(r.rc, 0) << r.out;
   EXPECT_NE(r.out.find("4 members (2 parameter set(s) x 2 seed(s), mode zip)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("member_003  interaction_default.friction = 0.8, seed = 4"), std::string::npos) << r.out;
+  // --jobs is for ensembles.
+  const fs::path one = dir / "one.toml";
+  std::ofstream(one) << std::string(kEnsemble).substr(0, std::string(kEnsemble).find("[ensemble]"));
+  const Result jobs = run("run " + one.string() + " --out " + (dir / "one").string() + " --jobs 2");
+  EXPECT_EQ(jobs.rc, 1);
+  EXPECT_NE(jobs.out.find("not an ensemble"), std::string::npos) << jobs.out;
   const Result bad = run("check " + write_scene(dir, std::string(kEnsemble) + "\"simulation.dt\" = [1e-5, 2e-5]\n").string());
   EXPECT_EQ(bad.rc, 1);
   EXPECT_NE(bad.out.find("simulation.dt"), std::string::npos) << bad.out;
