@@ -189,6 +189,28 @@ TEST(EnsembleRun, MembersRunTwoAtATimeGiveTheSameResults) {
     EXPECT_EQ(positions(dir / "x" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
 }
 
+// A member that blows up (Young's modulus 1e5 times the time step's limit) is stopped by the
+// guard alone: the ensemble names it with its values, the other member finishes, exit code 3;
+// the same one after another and two at a time.
+TEST(EnsembleRun, AnUnstableMemberStopsAloneAndIsNamed) {
+  const fs::path dir = tumbler::test::fresh_dir("ensemble", "unstable");
+  std::string text(kEnsemble);
+  text = text.substr(0, text.find("[ensemble]")) + "[ensemble]\n[ensemble.vary]\n\"material.glass.youngs_modulus\" = [5e6, 5e11]\n";
+  const fs::path scene = write_scene(dir, text);
+  for (const char* how : {"--backend serial", "--jobs 2"}) {
+    const fs::path out = dir / (std::string("out") + (how[2] == 'j' ? "_jobs" : "_seq"));
+    const Result r = run("run " + scene.string() + " --out " + out.string() + " --quiet " + how);
+    EXPECT_EQ(r.rc, 3) << how << "\n" << r.out;
+    EXPECT_NE(r.out.find("1 of 2 members finished; unstable:"), std::string::npos) << how << "\n" << r.out;
+    EXPECT_NE(r.out.find("member_001 (material.glass.youngs_modulus = 500000000000, seed = 3)"), std::string::npos) << how << "\n" << r.out;
+    EXPECT_NEAR(end_time(out / "member_000" / "checkpoint.h5"), 0.03, 1e-12) << how;
+    EXPECT_TRUE(fs::exists(out / "member_001" / "last_good.h5")) << how;
+    std::ifstream log(out / "member_001" / "run.log");
+    const std::string l((std::istreambuf_iterator<char>(log)), {});
+    EXPECT_NE(l.find("step"), std::string::npos) << "the member's log says at which step";
+  }
+}
+
 TEST(EnsembleRun, CheckListsTheMembersAndTheirValues) {
   const fs::path dir = tumbler::test::fresh_dir("ensemble", "check");
   const fs::path scene = write_scene(dir, kEnsemble);
