@@ -3,13 +3,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
-#include <sstream>
 #include <thread>
 
 #include "apps/commands.hpp"
 #include "apps/driver/scene_summary.hpp"
-#include "core/error.hpp"
 #include "io/ensemble.hpp"
 #include "io/initial_state.hpp"
 #include "io/scene_reader.hpp"
@@ -19,14 +16,6 @@
 namespace tumbler::app {
 
 namespace {
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path, "cannot open the scene file", "the path of a readable TOML scene file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // An ensemble's members: how they were made and each one's values. Returns the first member's scene.
 Scene list_members(const io::Ensemble& e, const std::string& path) {
   fmt::print("ensemble {}: {} members ({} parameter set(s) x {} seed(s), mode {}), each run as its own scene\n", path, e.members.size(),
@@ -40,9 +29,8 @@ Scene list_members(const io::Ensemble& e, const std::string& path) {
 }  // namespace
 
 int cmd_check(const std::string& path, const std::string& backend, int sample_steps) {
-  const std::string text = read_text(path);
-  io::Ensemble ensemble;
-  if (io::has_ensemble(text, path)) ensemble = io::expand_ensemble(text, path);
+  const std::string text = io::read_scene_text(path);
+  const io::Ensemble ensemble = io::expand_ensemble(text, path);  // enabled only with [ensemble]
   const Scene scene = ensemble.enabled ? list_members(ensemble, path) : io::parse_scene(text, path);
   const ModelTables t = build_model_tables(scene);
   std::vector<double> masses;

@@ -19,27 +19,20 @@
 #include <filesystem>
 #include <map>
 #include <fstream>
-#include <sstream>
+#include <iterator>
 #include <vector>
 
 #include "apps/commands.hpp"
 #include "apps/driver/run_driver.hpp"
 #include "core/error.hpp"
 #include "io/ensemble.hpp"
+#include "io/scene_reader.hpp"
 
 namespace tumbler::app {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path, "cannot open the scene file", "the path of a readable TOML scene file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream f(p, std::ios::binary | std::ios::trunc);
@@ -99,7 +92,8 @@ int run_members_at_once(const RunOptions& o, const io::Ensemble& e, const std::v
     if (pid < 0) throw Error("--jobs", std::string("waiting for the members failed: ") + std::strerror(errno));
     const auto it = running.find(pid);
     if (it == running.end()) continue;
-    const io::EnsembleMember& m = e.members[it->second];
+    const std::size_t k = it->second;
+    const io::EnsembleMember& m = e.members[k];
     running.erase(it);
     const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     if (rc == kExitOk) {
@@ -111,7 +105,7 @@ int run_members_at_once(const RunOptions& o, const io::Ensemble& e, const std::v
       fmt::print(stderr, "ensemble: {} stopped with a checkpoint\n", m.name());
       if (worst == kExitOk) worst = rc;
     } else {
-      fmt::print(stderr, "ensemble: {} failed (exit {}); {}/console.txt says why\n", m.name(), rc, runs[0].out.empty() ? "" : fs::path(runs[0].out).parent_path().string() + "/" + m.name());
+      fmt::print(stderr, "ensemble: {} failed (exit {}); {} says why\n", m.name(), rc, (fs::path(runs[k].out) / "console.txt").string());
       worst = kExitError;
     }
   }
@@ -131,7 +125,8 @@ int run_ensemble(const RunOptions& o, const io::Ensemble& e) {
     out = o.resume;
     if (!fs::exists(fs::path(out) / "members.csv"))
       throw Error("--resume " + o.resume, "holds no members.csv: not an ensemble's output folder", "the folder an ensemble run wrote");
-    const std::string before = read_text((fs::path(out) / "members.csv").string());
+    std::ifstream csv(fs::path(out) / "members.csv", std::ios::binary);
+    const std::string before((std::istreambuf_iterator<char>(csv)), {});
     if (before != io::ensemble_members_csv(e))
       throw Error("--resume " + o.resume, "its members.csv lists other members than " + o.scene + " makes",
                   "resume with the ensemble scene the run was started with");
@@ -198,8 +193,8 @@ int run_ensemble(const RunOptions& o, const io::Ensemble& e) {
 int cmd_run(const RunOptions& o) {
   // From here on SIGINT/SIGTERM only set a flag: the driver writes a checkpoint and stops.
   driver::install_stop_signals();
-  const std::string text = read_text(o.scene);
-  if (io::has_ensemble(text, o.scene)) return run_ensemble(o, io::expand_ensemble(text, o.scene));
+  const io::Ensemble ensemble = io::expand_ensemble(io::read_scene_text(o.scene), o.scene);
+  if (ensemble.enabled) return run_ensemble(o, ensemble);
   if (o.jobs > 1)
     throw Error("--jobs " + std::to_string(o.jobs), o.scene + " is one scene, not an ensemble",
                 "--jobs with an [ensemble] scene (docs/scenes.md); the threads of one run: --threads");

@@ -217,15 +217,6 @@ std::string EnsembleMember::describe() const {
   return s + fmt::format("seed = {}", seed);
 }
 
-bool has_ensemble(const std::string& text, const std::string& source_name) {
-  try {
-    const toml::table root = toml::parse(text, source_name);
-    return root.contains("ensemble");
-  } catch (const toml::parse_error&) {
-    return false;  // parse_scene reports the syntax error
-  }
-}
-
 Ensemble expand_ensemble(const std::string& text, const std::string& source_name) {
   Ensemble out;
   toml::table root;

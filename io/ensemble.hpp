@@ -44,9 +44,6 @@ struct Ensemble {
 // naming the member. Throws tumbler::Error (file, key path, value, reason, what is valid).
 Ensemble expand_ensemble(const std::string& text, const std::string& source_name);
 
-// Whether the scene text has an [ensemble] table (a cheap look before parsing it as a scene).
-bool has_ensemble(const std::string& text, const std::string& source_name);
-
 // Members as CSV (index, set, replica, seed, one column per key), for calibration scripts.
 std::string ensemble_members_csv(const Ensemble& e);
 

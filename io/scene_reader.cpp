@@ -64,13 +64,15 @@ Scene parse_scene(const std::string& text, const std::string& source_name) {
   return sc;
 }
 
-Scene load_scene(const std::string& path) {
+std::string read_scene_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path, "cannot open the scene file", "the path of a readable TOML scene file");
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw Error(path, "error while reading the scene file", "a readable TOML scene file");
-  return parse_scene(ss.str(), path);
+  return ss.str();
 }
+
+Scene load_scene(const std::string& path) { return parse_scene(read_scene_text(path), path); }
 
 }  // namespace tumbler::io

@@ -279,23 +279,6 @@ int carry_live_entries(const LiveEntries<Real, W, Exec>& live, const PrevIdView&
   return carried;
 }
 
-// Entries of `list` whose state has a nonzero value in [0, probe).
-template <class Real, int W, class Exec>
-int count_live_entries(int npairs, const EntryState<Real, W, Exec>& s, int probe) {
-  auto v = s.values;
-  int live = 0;
-  if (npairs == 0 || v.extent(0) == 0) return 0;
-  Kokkos::parallel_reduce(
-      "tumbler::history_count_entries", Kokkos::RangePolicy<Exec>(0, npairs),
-      KOKKOS_LAMBDA(int k, int& c) {
-        bool any = false;
-        for (int w = 0; w < probe; ++w) any = any || v(k, w) != Real(0);
-        if (any) c += 1;
-      },
-      live);
-  return live;
-}
-
 // Entries (of npairs, through their slots) whose pool values have a nonzero value in [0, probe).
 template <class Real, class Exec>
 int count_live_slots(int npairs, const Kokkos::View<int*, typename Exec::memory_space>& slot,

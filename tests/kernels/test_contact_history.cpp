@@ -208,7 +208,9 @@ TYPED_TEST(ContactHistoryTest, SlidingPairKeepsItsSpringWhenASortSwapsItsIndices
     // The spheres-only half lists take owners by cell: the pair's state changed hands, and came
     // across negated (a spring taken with the wrong sign would turn the friction force round,
     // leaving its size at the limit): its direction holds to round-off once saturated.
-    if (acc != Accumulation::Full) EXPECT_GE(r.owner_swaps, 2) << "the pair never changed owner";
+    if (acc != Accumulation::Full) {
+      EXPECT_GE(r.owner_swaps, 2) << "the pair never changed owner";
+    }
     double turn = 0;
     for (std::size_t k = 1000; k < r.ft_dir.size(); ++k) turn = std::max(turn, 1.0 - dot(r.ft_dir[k], r.ft_dir[1000]));
     EXPECT_LE(turn, 1e-12) << "the friction force turned (a spring carried with the wrong sign?)";
