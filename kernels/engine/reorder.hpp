@@ -79,12 +79,13 @@ struct ParticleReorder {
   // order. The grid is left describing the reordered particles: particle k now in cell
   // cell_of(sorted(k)), each cell's particles consecutive (no second binning). scratch: three
   // double columns of at least p.capacity rows whose contents may be lost (it may come back
-  // holding another array's storage).
+  // holding another array's storage). also: one more position array moved with the particles.
   typename Store::IdView apply(Store& p, Kokkos::View<Real**, mem>& wall_history, CellGrid<Real, Exec>& grid, int n,
-                               typename Store::PositionView& scratch) {
+                               typename Store::PositionView& scratch, typename Store::PositionView* also = nullptr) {
     auto perm = grid.sorted;
     detail::ensure_rows(scratch, p.capacity, "permute_scratch");
     detail::permute_rows<Exec>(p.x, scratch, perm, n);
+    if (also != nullptr) detail::permute_rows<Exec>(*also, scratch, perm, n);
     detail::permute_rows<Exec>(p.v, scratch, perm, n);
     detail::permute_rows<Exec>(p.omega, scratch, perm, n);
     detail::permute_rows<Exec>(p.q, scratch, perm, n);

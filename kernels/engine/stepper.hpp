@@ -25,6 +25,7 @@
 #include "kernels/engine/contact_search.hpp"
 #include "kernels/engine/device_tables.hpp"
 #include "kernels/engine/insertion_plan.hpp"
+#include "kernels/engine/members.hpp"
 #include "kernels/engine/particle_entry.hpp"
 #include "kernels/engine/reorder.hpp"
 #include "kernels/engine/reports.hpp"
@@ -47,6 +48,9 @@ class Simulation {
   static constexpr int kTypes = ContactSearch<Real, Exec, HasSQ>::kTypes;
 
   explicit Simulation(const Scene& scene);
+  // A batch of ensemble members (kernels/engine/members.hpp): one store, one set of kernels,
+  // each member as it runs alone. Throws tumbler::Error if the members cannot share a batch.
+  explicit Simulation(const std::vector<Scene>& members);
 
   // The scene's given particles, the first insertion batch and the initial forces. Call once
   // before step() (not after restore()).
@@ -68,10 +72,12 @@ class Simulation {
   double drum_angle() const { return drum_angle_; }
   double drum_omega() const { return drum_omega_now_; }
   std::size_t size() const { return p_.size; }
-  bool insertion_done() const { return insertion_.done(); }
+  bool insertion_done() const;
   const StepReport& report() const { return report_; }
   const ModelTables& tables() const { return tables_; }
   const Scene& scene() const { return scene_; }
+  // The batch's members (count 0 outside a batch): their scenes, insertion, drum and guard.
+  const BatchMembers& members() const { return batch_; }
   ParticleStore<Real, Exec>& particles() { return p_; }
   Real skin() const { return search_.skin; }
   Real cell_size() const { return search_.cell_size; }
@@ -84,7 +90,7 @@ class Simulation {
   // Adds a particle directly (tests): world frame.
   void add_particle(int species, const Vec3<double>& x, const Vec3<double>& v, const Vec3<double>& omega = {},
                     const Quat<double>& q = {});
-  void force_rebuild() { search_.due = true; }
+  void force_rebuild() { search_.due = true; rebuild_all_ = true; }
 
   EnergyReport energy() const;
   HostParticles host_particles() const;
@@ -110,8 +116,16 @@ class Simulation {
   void guard_offenders(GuardTrip trip, double limit, int worst);
   void export_pair_history(const std::vector<std::int64_t>& ids, HostContactHistory& out) const;
   void import_pair_history(const RunState& s, const std::vector<std::int64_t>& ids);
+  // Batch stages (members.hpp).
+  void insert_member_batches(bool first);
+  void rebuild_members();
+  void check_member_guard();
+  void hold_build_positions(int n);
+  void restore_held_positions(int n);
+  void upload_member_omega();
 
  private:
+  void init();
   void ensure_capacity(std::size_t n);
   void update_drum(double t);
   void advance_clock();
@@ -144,6 +158,14 @@ class Simulation {
   int worst_pair_index_ = -1, worst_wall_index_ = -1, fastest_index_ = -1, nonfinite_index_ = -1;
   long long newton_totals_[5] = {0, 0, 0, 0, 0};  // solves, iterations, fallbacks, unconverged, carried
   std::int64_t fallbacks_before_ = 0;          // restored from a checkpoint
+  // A batch's members and their device flags: rebuild requests from the closing pass (then the
+  // rebuild's mask), stopped members, the drum's angular velocity per member; the positions held
+  // while a rebuild lists the members that need none at their build positions.
+  BatchMembers batch_;
+  Kokkos::View<int*, mem> member_due_, member_gone_;
+  Kokkos::View<Real*, mem> member_omega_;
+  PositionView x_hold_;
+  bool rebuild_all_ = true;  // the next rebuild is every member's (set-up, restore, a full pool)
 };
 
 }  // namespace tumbler
@@ -152,6 +174,7 @@ class Simulation {
 #include "kernels/engine/detail/stepper_forces.hpp"
 #include "kernels/engine/detail/stepper_guard.hpp"
 #include "kernels/engine/detail/stepper_snapshot.hpp"
+#include "kernels/engine/detail/stepper_members.hpp"
 
 // Every backend/precision/shape combination is compiled once, in kernels/engine/backends/<backend>_<real>.cpp;
 // other translation units (tests, benchmarks) link to it instead of instantiating it again.

@@ -63,6 +63,10 @@ struct WallForces {
   MeshVertexEdges<double, mem> medges;
   Kokkos::View<Real**, mem> history;  // (particle, 3 x wall slot): tangential springs
   Real omega_d = 0;                   // the drum's angular velocity this step
+  // A batch (kernels/engine/members.hpp): each member's drum turns at its own rate, and a member's
+  // wall materials are its own rows (member m's material k is m member_materials + k).
+  Kokkos::View<const Real*, mem> member_omega;
+  int member_materials = 0;
   Real dt = 0;
   bool bounding = false;              // curvature rule "bounding" (R* of the bounding sphere)
 
@@ -107,9 +111,10 @@ struct WallForces {
   KOKKOS_INLINE_FUNCTION void operator()(const Particle& p, const Vec3<Position>& xp, bool sq, const Quat<Real>& qi) const {
     Real r_eff = p.s.radius;
     if (has_drum) drum_walls(p, xp, sq, qi, r_eff);
+    const int moff = p.s.member * member_materials;
     for (int k = 0; k < nplanes; ++k) {
       const WallTouch<Real> pt = plane_touch(p.s, sq, qi, plane_seen_from<Real>(planes(k), xp), r_eff);
-      apply(p, pt, r_eff, (has_drum ? 3 : 0) + k, planes(k).material, Vec3<Real>{}, Vec3<Real>{});
+      apply(p, pt, r_eff, (has_drum ? 3 : 0) + k, planes(k).material + moff, Vec3<Real>{}, Vec3<Real>{});
     }
     for (int m = 0; m < nmeshes; ++m) mesh_wall(p, xp, sq, qi, m, r_eff);
   }
@@ -128,12 +133,14 @@ struct WallForces {
         m = superquadric_mantle_touch(s, Vec3<Real>{}, qi, dr, r_eff, bounding, &excess);
       }
     }
-    const Vec3<Real> drum_w = omega_d * dr.axis;
-    apply(p, m, r_eff, 0, dr.mantle_material, m.overlap > Real(0) ? drum_velocity(dr, omega_d, m.point) : Vec3<Real>{}, drum_w);
+    const Real w = member_omega.data() != nullptr ? member_omega(s.member) : omega_d;
+    const int moff = s.member * member_materials;
+    const Vec3<Real> drum_w = w * dr.axis;
+    apply(p, m, r_eff, 0, dr.mantle_material + moff, m.overlap > Real(0) ? drum_velocity(dr, w, m.point) : Vec3<Real>{}, drum_w);
     if (dr.end_plates) {
       for (int e = 0; e < 2; ++e) {
         const WallTouch<Real> pt = plane_touch(s, sq, qi, end_plate_seen_from<Real>(drum, e, xp), r_eff);
-        apply(p, pt, r_eff, 1 + e, dr.end_material, pt.overlap > Real(0) ? drum_velocity(dr, omega_d, pt.point) : Vec3<Real>{}, drum_w);
+        apply(p, pt, r_eff, 1 + e, dr.end_material + moff, pt.overlap > Real(0) ? drum_velocity(dr, w, pt.point) : Vec3<Real>{}, drum_w);
       }
     }
   }

@@ -63,9 +63,17 @@ void Simulation<Real, Exec, HasSQ>::wall_forces_and_close_kick(bool kick) {
   walls.omega_d = Real(drum_omega_now_);
   walls.dt = dt_;
   walls.bounding = scene_.numerics.curvature == CurvatureRule::Bounding;
-  const ClosingPass<Real, Exec, HasSQ> pass{p_.x, search_.x_build, p_.v, p_.omega, p_.f, p_.torque, p_.q, p_.species, dev_.species,
-                                            acc_.copies.fold(), walls, domain_cast<Position>(search_.domain), gravity_, dt_,
-                                            Real(0.5) * dt_, kick};
+  if (batch_.enabled()) {
+    walls.member_omega = member_omega_;
+    walls.member_materials = batch_.materials_per_member;
+  }
+  ClosingPass<Real, Exec, HasSQ> pass{p_.x, search_.x_build, p_.v, p_.omega, p_.f, p_.torque, p_.q, p_.species, dev_.species,
+                                      acc_.copies.fold(), walls, domain_cast<Position>(search_.domain), gravity_, dt_,
+                                      Real(0.5) * dt_, kick};
+  if (batch_.enabled()) {
+    pass.member_due = member_due_;
+    pass.limit2 = Real(0.25) * search_.skin * search_.skin;
+  }
   Kokkos::parallel_reduce("tumbler::walls_and_kick", Kokkos::RangePolicy<Exec>(0, int(p_.size)), pass,
                           Kokkos::Sum<detail::KickStats<Real>, mem>(kick_stats_));
   read_step_stats();
@@ -93,6 +101,7 @@ void Simulation<Real, Exec, HasSQ>::read_step_stats() {
     if (cs.pool_overflow > 0) {
       report_.pool_overflows += cs.pool_overflow;
       search_.pool_overflowed(cs.pool_overflow);
+      rebuild_all_ = true;
     }
   }
   report_.contacts = cs.contacts;

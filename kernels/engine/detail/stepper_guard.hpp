@@ -10,6 +10,7 @@ namespace tumbler {
 
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::check_guard() {
+  if (batch_.enabled()) { check_member_guard(); return; }
   GuardReport& g = report_.guard;
   report_.peak_overlap_ratio = std::max(report_.peak_overlap_ratio, report_.max_overlap_ratio);
   report_.peak_wall_overlap_ratio = std::max(report_.peak_wall_overlap_ratio, report_.max_wall_overlap_ratio);

@@ -16,6 +16,55 @@ namespace tumbler {
 template <class Real, class Exec, bool HasSQ>
 Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   tables_ = build_model_tables(scene_);
+  init();
+}
+
+template <class Real, class Exec, bool HasSQ>
+Simulation<Real, Exec, HasSQ>::Simulation(const std::vector<Scene>& members) {
+  if (members.empty()) throw Error("batch", "a batch needs at least one member");
+  scene_ = members[0];
+  BatchMembers& b = batch_;
+  b.count = int(members.size());
+  b.scenes = members;
+  std::vector<double> skins, cells;
+  for (const Scene& m : members) {
+    b.tables.push_back(build_model_tables(m));
+    double rmin = 1e300, rmax = 0;
+    for (const auto& sp : b.tables.back().species) { rmin = std::min(rmin, sp.radius); rmax = std::max(rmax, sp.radius); }
+    // As the engine computes them alone (init()), in Real.
+    const Real skin = m.numerics.skin >= 0 ? Real(m.numerics.skin) : Real(0.2 * rmin);
+    skins.push_back(double(skin));
+    cells.push_back(double(Real(2) * Real(rmax) + skin));
+  }
+  check_batch_members(members, skins, cells);
+  b.species_per_member = int(b.tables[0].species.size());
+  b.materials_per_member = int(b.tables[0].pairs.size());
+  tables_ = merge_member_tables(b.tables);
+  std::int64_t base = 0;
+  for (int m = 0; m < b.count; ++m) {
+    b.plans.emplace_back(b.scenes[m], b.tables[m]);
+    b.id_base.push_back(base);
+    b.next_id.push_back(base);
+    base += std::int64_t(b.scenes[m].particles.size()) + b.plans.back().total;
+  }
+  b.due.assign(b.count, 1);
+  b.stopped.assign(b.count, 0);
+  b.omega.assign(b.count, 0.0);
+  b.angle.assign(b.count, 0.0);
+  b.trips.assign(b.count, GuardReport{});
+  next_id_ = base;  // the ids' span: every member's ids are below it
+  member_due_ = Kokkos::View<int*, mem>("member_due", b.count);
+  member_gone_ = Kokkos::View<int*, mem>("member_gone", b.count);
+  member_omega_ = Kokkos::View<Real*, mem>("member_omega", b.count);
+  init();
+  std::int64_t total = 0;
+  for (const auto& pl : b.plans) total += pl.total;
+  report_.to_insert = total;
+  ensure_capacity(std::size_t(std::max<std::int64_t>(base, 16)));
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::init() {
   dt_seconds_ = scene_.simulation.dt;
   dt_ = Real(dt_seconds_);
   gravity_ = detail::to_vec<Real>(scene_.simulation.gravity);
@@ -30,9 +79,11 @@ Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   configure_pair_policy(scene_, acc_);
   for (int t = 0; t < kTypes; ++t) pair_stats_[t] = Kokkos::View<ContactStats<Real>, mem>("pair_stats");
   kick_stats_ = Kokkos::View<detail::KickStats<Real>, mem>("kick_stats");
-  insertion_ = InsertionPlan(scene_, tables_);
-  report_.to_insert = insertion_.total;
-  ensure_capacity(std::size_t(std::max<std::int64_t>(insertion_.total, 16)));
+  if (!batch_.enabled()) {
+    insertion_ = InsertionPlan(scene_, tables_);
+    report_.to_insert = insertion_.total;
+    ensure_capacity(std::size_t(std::max<std::int64_t>(insertion_.total, 16)));
+  }
   update_drum(0.0);
 }
 
@@ -46,7 +97,7 @@ void Simulation<Real, Exec, HasSQ>::set_accumulation(Accumulation a) {
     // superquadrics; atomics on GPUs.
     a = exec_is_device<Exec>() || exec_is_serial<Exec>() || HasSQ ? Accumulation::HalfAtomic : Accumulation::HalfScatter;
   }
-  if (a != acc_.mode) search_.due = true;
+  if (a != acc_.mode) { search_.due = true; rebuild_all_ = true; }
   acc_.mode = a;
 }
 
@@ -67,6 +118,30 @@ void Simulation<Real, Exec, HasSQ>::ensure_capacity(std::size_t n) {
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::update_drum(double t) {
   drum_omega_now_ = (dev_.has_drum && t >= scene_.drum.start_time) ? scene_.drum.angular_velocity : 0.0;
+  if (!batch_.enabled()) return;
+  bool changed = false;
+  for (int m = 0; m < batch_.count; ++m) {
+    const DrumSpec& d = batch_.scenes[m].drum;
+    const double w = (dev_.has_drum && t >= d.start_time) ? d.angular_velocity : 0.0;
+    changed = changed || w != batch_.omega[m] || t == 0.0;
+    batch_.omega[m] = w;
+  }
+  if (changed) upload_member_omega();
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::upload_member_omega() {
+  auto h = Kokkos::create_mirror_view(member_omega_);
+  for (int m = 0; m < batch_.count; ++m) h(m) = Real(batch_.omega[m]);
+  Kokkos::deep_copy(member_omega_, h);
+}
+
+template <class Real, class Exec, bool HasSQ>
+bool Simulation<Real, Exec, HasSQ>::insertion_done() const {
+  if (!batch_.enabled()) return insertion_.done();
+  for (int m = 0; m < batch_.count; ++m)
+    if (!batch_.stopped[m] && !batch_.plans[m].done()) return false;
+  return true;
 }
 
 // ---- particle entry ------------------------------------------------------------------------
@@ -131,6 +206,13 @@ void Simulation<Real, Exec, HasSQ>::insert_batch() {
 
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::setup() {
+  if (batch_.enabled()) {
+    insert_member_batches(true);
+    rebuild_all_ = true;
+    rebuild();
+    compute_forces(false);
+    return;
+  }
   if (!scene_.particles.empty()) enter_particles(given_particles(scene_, tables_));
   insert_batch();
   rebuild();
@@ -139,7 +221,8 @@ void Simulation<Real, Exec, HasSQ>::setup() {
 
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::step() {
-  if (insertion_.due(scene_, step_)) insert_batch();
+  if (batch_.enabled()) insert_member_batches(false);
+  else if (insertion_.due(scene_, step_)) insert_batch();
   open_kick_and_drift();
   advance_clock();
   // The rebuild test was made at the end of the previous step (or by insertion, restore, an
@@ -155,6 +238,7 @@ template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::advance_clock() {
   time_ += double(dt_);
   drum_angle_ += drum_omega_now_ * double(dt_);
+  for (int m = 0; m < batch_.count; ++m) batch_.angle[m] += batch_.omega[m] * double(dt_);
   update_drum(time_);
 }
 
@@ -185,6 +269,7 @@ void Simulation<Real, Exec, HasSQ>::wrap_periodic(int n) {
 
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::rebuild() {
+  if (batch_.enabled()) { rebuild_members(); return; }
   const int n = int(p_.size);
   wrap_periodic(n);
   bin_particles(p_.x, n, search_.cell_size, search_.domain, search_.grid);
