@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   run->add_option("--stop-after", ro.stop_after, "stop cleanly with a checkpoint after this many wall-clock seconds");
   run->add_option("--jobs,-j", ro.jobs, "an ensemble's members run this many at once, each a process on one thread of the Serial backend (default 1: one after another)")
       ->check(CLI::PositiveNumber);
+  run->add_flag("--batch", ro.batch, "an ensemble's members as one batch: one particle store through one set of kernels, each member as it runs alone (members that differ in coefficients, counts, fractions and the drum's turn)");
 
   std::string check_scene, check_backend;
   int sample = 50;

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "apps/driver/batch_runner.hpp"
 #include "apps/driver/run_driver.hpp"
 #include "core/error.hpp"
 #include "io/ensemble.hpp"
@@ -155,7 +156,23 @@ int run_ensemble(const RunOptions& o, const io::Ensemble& e) {
   const auto stopped = [&](const io::EnsembleMember& m) {
     fmt::print(stderr, "ensemble: stopped at {}; resume the ensemble with: tumbler run {} --resume {}\n", m.name(), o.scene, out);
   };
-  if (o.jobs > 1) {
+  if (o.batch) {
+    fmt::print(stderr, "ensemble {}: {} members as one batch ({} backend), into {}\n", o.scene, e.members.size(),
+               o.backend.empty() ? "default" : o.backend, out);
+    std::vector<driver::BatchMember> batch;
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      RunOptions r = runs[k];
+      r.quiet = true;
+      batch.push_back({r, e.members[k].name(), -1});
+    }
+    const int rc = driver::run_batch(batch, o.backend, o.quiet);
+    for (std::size_t k = 0; k < batch.size(); ++k)
+      if (batch[k].exit_code == kExitUnstable) unstable.push_back(e.members[k].name() + " (" + e.members[k].describe() + ")");
+    if (rc != kExitOk && rc != kExitUnstable) {
+      fmt::print(stderr, "ensemble: stopped; resume the ensemble with: tumbler run {} --batch --resume {}\n", o.scene, out);
+      return rc;
+    }
+  } else if (o.jobs > 1) {
     fmt::print(stderr, "ensemble {}: {} members, {} at a time (each a process on one Serial thread; its output in member_NNN/console.txt), into {}\n",
                o.scene, e.members.size(), o.jobs, out);
     const int rc = run_members_at_once(o, e, runs, unstable);
@@ -194,7 +211,11 @@ int cmd_run(const RunOptions& o) {
   // From here on SIGINT/SIGTERM only set a flag: the driver writes a checkpoint and stops.
   driver::install_stop_signals();
   const io::Ensemble ensemble = io::expand_ensemble(io::read_scene_text(o.scene), o.scene);
+  if (ensemble.enabled && o.batch && o.jobs > 1)
+    throw Error("--batch --jobs " + std::to_string(o.jobs), "a batch is one process", "--batch (one store for all members) or --jobs J (J processes)");
   if (ensemble.enabled) return run_ensemble(o, ensemble);
+  if (o.batch)
+    throw Error("--batch", o.scene + " is one scene, not an ensemble", "--batch with an [ensemble] scene (docs/scenes.md)");
   if (o.jobs > 1)
     throw Error("--jobs " + std::to_string(o.jobs), o.scene + " is one scene, not an ensemble",
                 "--jobs with an [ensemble] scene (docs/scenes.md); the threads of one run: --threads");

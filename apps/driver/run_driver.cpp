@@ -77,13 +77,29 @@ void install_stop_signals() {
 
 RunDriver::~RunDriver() = default;
 
-RunDriver::RunDriver(const RunOptions& o) : o_(o) {
+RunDriver::RunDriver(const RunOptions& o) : RunDriver(o, false) {
+  engine_ = make_engine(scene_, o_.backend);
+  configure();
+  // Set-up (insertion may fail on a bad scene) happens before any file is written.
+  if (o_.resume.empty()) engine_->setup();
+  else engine_->restore(resumed_);
+}
+
+RunDriver::RunDriver(const RunOptions& o, bool in_batch) : o_(o), in_batch_(in_batch) {
   scene_ = io::load_scene(o_.scene);
   out_ = o_.out;
   if (out_.empty() && !o_.resume.empty()) out_ = fs::path(o_.resume).parent_path().string();
   check_output_dir(out_);
   if (!o_.resume.empty()) load_resume();
-  engine_ = make_engine(scene_, o_.backend);
+}
+
+void RunDriver::attach(std::unique_ptr<Engine> member) {
+  engine_ = std::move(member);
+  configure();
+}
+
+// The run's clock and schedule from its engine (and a resumed checkpoint).
+void RunDriver::configure() {
   dt_ = engine_->dt();
   end_time_ = scene_.simulation.end_time;
   total_steps_ = std::int64_t(std::llround(end_time_ / dt_));
@@ -91,11 +107,7 @@ RunDriver::RunDriver(const RunOptions& o) : o_(o) {
   ckpt_every_ = scene_.checkpoint.every_time;
   next_frame_ = frame_every_ > 0 ? frame_every_ : end_time_;
   next_ckpt_ = ckpt_every_ > 0 ? ckpt_every_ : 1e300;
-  // Set-up (insertion may fail on a bad scene) happens before any file is written.
-  if (o_.resume.empty()) {
-    engine_->setup();
-  } else {
-    engine_->restore(resumed_);
+  if (!o_.resume.empty()) {
     next_frame_ = resumed_.next_frame_time;
     next_ckpt_ = resumed_.next_checkpoint_time > 0 ? resumed_.next_checkpoint_time : next_ckpt_;
   }
@@ -128,7 +140,7 @@ void RunDriver::open_outputs() {
   log_.say(false, "tumbler {} run {} backend {} precision {} threads {} accumulation {}", TUMBLER_VERSION, o_.scene,
            engine_->backend(), engine_->precision(), threads_, engine_->accumulation());
   // What loading the scene found worth saying (a normalised orientation, a resized species, ...).
-  for (const auto& w : scene_.warnings) log_.say(true, "warning: {}", w);
+  for (const auto& w : scene_.warnings) log_.say(!in_batch_, "warning: {}", w);
   if (scene_.output.enabled) {
     if (o_.resume.empty()) {
       io::TrajectoryWriter::Metadata meta;
@@ -226,10 +238,10 @@ int RunDriver::stop(bool ckpt_written, bool by_wall_time) {
   if (!ckpt_written) save(sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "stop");
   const char* by = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "--stop-after";
   if (scene_.checkpoint.enabled)
-    log_.say(true, "\ntumbler: stopped at t = {:g} s (step {}) by {}; checkpoint written.\n  Resume with: tumbler run {} --out {} --resume {}",
+    log_.say(!in_batch_, "\ntumbler: stopped at t = {:g} s (step {}) by {}; checkpoint written.\n  Resume with: tumbler run {} --out {} --resume {}",
              t, engine_->step(), by, o_.scene, out_, ckpt_path_);
   else
-    log_.say(true, "\ntumbler: stopped at t = {:g} s (step {}) by {}; no checkpoint: [checkpoint] enabled = false in {}", t,
+    log_.say(!in_batch_, "\ntumbler: stopped at t = {:g} s (step {}) by {}; no checkpoint: [checkpoint] enabled = false in {}", t,
              engine_->step(), by, o_.scene);
   return sig == SIGTERM ? 143 : kRunInterrupted;
 }
@@ -250,6 +262,17 @@ void RunDriver::progress(clock::time_point now) {
 }
 
 int RunDriver::run() {
+  begin();
+  while (engine_->step() < total_steps_) {
+    const std::size_t n_before = engine_->size();
+    const std::int64_t done = engine_->advance_guarded(next_chunk());
+    const int rc = after_steps(done, n_before);
+    if (rc >= 0) return rc;
+  }
+  return finish();
+}
+
+void RunDriver::begin() {
   open_outputs();
   if (scene_.numerics.guard) keep_last_good(current_state());
   last_good_step_ = engine_->step();
@@ -258,24 +281,27 @@ int RunDriver::run() {
   t0_ = clock::now();
   last_ckpt_wall_ = last_progress_ = t0_;
   step0_ = engine_->step();
-  while (engine_->step() < total_steps_) {
-    const std::size_t n_before = engine_->size();
-    const std::int64_t done = engine_->advance_guarded(next_chunk());
-    particle_steps_ += double(done) * double(std::max(n_before, engine_->size()));
-    report_short_batch();
-    if (engine_->report().guard.trip != GuardTrip::None) {
-      report_unstable(engine_->report().guard);
-      return kRunUnstable;
-    }
-    write_frame_if_due();
-    const auto now = clock::now();
-    const bool ckpt_written = checkpoint_if_due(now);
-    if (scene_.numerics.guard && engine_->step() >= last_good_step_ + scene_.numerics.guard_every)
-      timed(snap_spent_, [&] { keep_last_good(current_state()); });
-    const bool wall_stop = o_.stop_after >= 0 && std::chrono::duration<double>(now - t0_).count() >= o_.stop_after;
-    if (wall_stop || g_stop.load() != 0) return stop(ckpt_written, wall_stop);
-    progress(now);
+}
+
+int RunDriver::after_steps(std::int64_t done, std::size_t n_before) {
+  particle_steps_ += double(done) * double(std::max(n_before, engine_->size()));
+  report_short_batch();
+  if (engine_->report().guard.trip != GuardTrip::None) {
+    report_unstable(engine_->report().guard);
+    return kRunUnstable;
   }
+  write_frame_if_due();
+  const auto now = clock::now();
+  const bool ckpt_written = checkpoint_if_due(now);
+  if (scene_.numerics.guard && engine_->step() >= last_good_step_ + scene_.numerics.guard_every)
+    timed(snap_spent_, [&] { keep_last_good(current_state()); });
+  const bool wall_stop = o_.stop_after >= 0 && std::chrono::duration<double>(now - t0_).count() >= o_.stop_after;
+  if (wall_stop || g_stop.load() != 0) return stop(ckpt_written, wall_stop);
+  progress(now);
+  return -1;
+}
+
+int RunDriver::finish() {
   if (!o_.quiet && tty_) fmt::print(stderr, "\n");
   write_last_frame();
   save("end");

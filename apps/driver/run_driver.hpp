@@ -32,6 +32,7 @@ struct RunOptions {
   bool quiet = false;       // no live progress line
   double stop_after = -1;   // wall seconds; checkpoint and stop (testing, batch queues)
   int jobs = 1;             // an ensemble's members run at once (each a process on one Serial thread)
+  bool batch = false;       // an ensemble's members as one batch (one store, one set of kernels)
 };
 
 // Exit codes of a run.
@@ -70,6 +71,23 @@ class RunDriver {
   const Engine& engine() const { return *engine_; }
   const std::string& out_dir() const { return out_; }
 
+  // A member of a batch (apps/driver/batch_runner.hpp), whose steps the batch takes: the scene
+  // loaded and a resume checked as above, but no engine of its own until attach() gives it the
+  // member's view (set up, or restored from resumed_state()). Then begin(), after every advance
+  // of the batch after_steps() (frames, checkpoints, the guard, a stop: -1 to go on, else the
+  // exit code), finish() at the end time, or stop_now() when the batch stops.
+  RunDriver(const RunOptions& o, bool in_batch);
+  const RunState* resumed_state() const { return o_.resume.empty() ? nullptr : &resumed_; }
+  const Scene& scene() const { return scene_; }
+  void attach(std::unique_ptr<Engine> member);
+  void begin();
+  int after_steps(std::int64_t done, std::size_t particles_before);
+  int finish();
+  int stop_now(bool by_wall_time) { return stop(false, by_wall_time); }
+  bool at_end() const { return engine_->step() >= total_steps_; }
+  // Steps to this run's next event (frame, checkpoint, last-good state), at most 200.
+  std::int64_t next_chunk() const;
+
  private:
   struct Spent {
     int count = 0;
@@ -90,7 +108,7 @@ class RunDriver {
   void save(const char* why);
   void keep_last_good(RunState&& st);
   void report_short_batch();
-  std::int64_t next_chunk() const;
+  void configure();
   void write_frame_if_due();
   bool checkpoint_if_due(clock::time_point now);
   int stop(bool ckpt_written, bool by_wall_time);
@@ -114,6 +132,7 @@ class RunDriver {
   double particle_steps_ = 0;
   int threads_ = 1;
   bool tty_ = false;
+  bool in_batch_ = false;  // a batch's member: what a run alone prints goes to its run.log only
 };
 
 }  // namespace tumbler::driver

@@ -78,7 +78,7 @@ void RunDriver::report_unstable(const GuardReport& g) {
   } catch (const std::exception& e) {
     saved = fmt::format("writing the last good state (step {}) to {} failed: {}", last_good.step, last_good_path, e.what());
   }
-  log.say(true,
+  log.say(!in_batch_,
           "tumbler: error: the run is unstable at step {} (t = {:g} s): {}, at {}.\n"
           "  Likely cause: {}.\n  Remedy: {}.\n  Saved: {}",
           g.step, g.time, what, id_list(g.particle_ids), cause, remedy, saved);
@@ -87,43 +87,43 @@ void RunDriver::report_unstable(const GuardReport& g) {
 
 void RunDriver::summary() {
   const double wall = std::chrono::duration<double>(clock::now() - t0_).count();
-  log_.say(true, "finished: t = {:g} s, {} steps in {:.1f} s wall, {:.3g} particle-steps/s ({} backend, {} threads, {})",
+  log_.say(!in_batch_, "finished: t = {:g} s, {} steps in {:.1f} s wall, {:.3g} particle-steps/s ({} backend, {} threads, {})",
           engine_->time(), engine_->step() - step0_, wall, particle_steps_ / std::max(wall, 1e-9), engine_->backend(),
           threads_, engine_->precision());
   if (engine_->report().inserted < engine_->report().to_insert)
-    log_.say(true, "warning: only {} of the scene's {} particles were inserted by the end time; the region had room for part of {} "
+    log_.say(!in_batch_, "warning: only {} of the scene's {} particles were inserted by the end time; the region had room for part of {} "
             "batches (a larger insertion region or more time between batches lets them all in)",
             engine_->report().inserted, engine_->report().to_insert, engine_->report().short_batches);
   {
     const StepReport& r = engine_->report();
-    log_.say(true, "deepest overlaps{}: {:.2f}% between particles, {:.2f}% against walls (of the particle's size: radius, or smallest semi-axis; guard limit {:.0f}%)",
+    log_.say(!in_batch_, "deepest overlaps{}: {:.2f}% between particles, {:.2f}% against walls (of the particle's size: radius, or smallest semi-axis; guard limit {:.0f}%)",
             o_.resume.empty() ? "" : " since the resume", 100 * r.peak_overlap_ratio, 100 * r.peak_wall_overlap_ratio,
             100 * scene_.numerics.guard_max_overlap);
   }
   {
     const StepReport& r = engine_->report();
-    log_.say(true, "contact history at {} list rebuilds: {} touching pairs carried, {} lost{}", r.rebuilds, r.history_carried,
+    log_.say(!in_batch_, "contact history at {} list rebuilds: {} touching pairs carried, {} lost{}", r.rebuilds, r.history_carried,
             r.history_lost, r.pool_overflows > 0 ? fmt::format(", {} superquadric pairs found the contact pool full (one step without a stored spring each)", r.pool_overflows) : std::string());
   }
   if (engine_->superquadrics()) {
     const StepReport& r = engine_->report();
-    log_.say(true, "superquadric contacts: {} Newton solves, {:.2f} iterations each on average, {} fallbacks to the robust path, {} unconverged (no force applied that step)",
+    log_.say(!in_batch_, "superquadric contacts: {} Newton solves, {:.2f} iterations each on average, {} fallbacks to the robust path, {} unconverged (no force applied that step)",
             r.newton_solves, r.newton_solves > 0 ? double(r.newton_iterations) / double(r.newton_solves) : 0.0, r.newton_fallbacks,
             r.newton_unconverged);
     if (r.contact_reuses > 0)
-      log_.say(true, "superquadric contact reuse: {} touching-pair evaluations carried their last solve instead of solving",
+      log_.say(!in_batch_, "superquadric contact reuse: {} touching-pair evaluations carried their last solve instead of solving",
                r.contact_reuses);
   }
   {
     const auto pct = [&](const Spent& sp) { return 100.0 * sp.seconds / std::max(wall, 1e-9); };
-    log_.say(true, "output cost: {} frames {:.2f} s ({:.2f}% of the run), {} checkpoints {:.2f} s ({:.2f}%), {} guard snapshots {:.2f} s ({:.2f}%)",
+    log_.say(!in_batch_, "output cost: {} frames {:.2f} s ({:.2f}% of the run), {} checkpoints {:.2f} s ({:.2f}%), {} guard snapshots {:.2f} s ({:.2f}%)",
             frames_spent_.count, frames_spent_.seconds, pct(frames_spent_), ckpt_spent_.count, ckpt_spent_.seconds, pct(ckpt_spent_),
             snap_spent_.count, snap_spent_.seconds, pct(snap_spent_));
   }
   // The files this run wrote (last_good.h5 only comes with a tripped guard, which returns above).
   std::string files = scene_.output.enabled ? "trajectory.h5, trajectory.xdmf for ParaView, " : "";
   if (scene_.checkpoint.enabled) files += "checkpoint.h5, ";
-  log_.say(true, "outputs: {} ({}run.log)", out_, files);
+  log_.say(!in_batch_, "outputs: {} ({}run.log)", out_, files);
 }
 
 }  // namespace tumbler::driver

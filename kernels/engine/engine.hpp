@@ -44,10 +44,36 @@ class Engine {
   virtual std::string accumulation() const = 0;
 };
 
+// A batch of ensemble members in one particle store (kernels/engine/members.hpp): the batch
+// steps all of them; member(m) is a view of one as an Engine (its particles, ids and species as
+// it has them alone, its drum, its guard, its state for a checkpoint) whose own stepping calls are
+// refused.
+class BatchEngine {
+ public:
+  virtual ~BatchEngine() = default;
+  virtual void setup() = 0;
+  // Every member from its own checkpoint (a member's state as member(m)->state() gives it);
+  // nullptr: the member does not go on (the guard stopped it before).
+  virtual void restore(const std::vector<const RunState*>& members) = 0;
+  virtual void advance(std::int64_t steps) = 0;
+  virtual double dt() const = 0;
+  virtual double time() const = 0;
+  virtual std::int64_t step() const = 0;
+  virtual std::size_t size() const = 0;  // particles of every member
+  virtual int members() const = 0;
+  virtual std::unique_ptr<Engine> member(int m) = 0;  // the batch must outlive the view
+  virtual const StepReport& report() const = 0;
+  virtual std::string backend() const = 0;
+  virtual std::string precision() const = 0;
+  virtual std::string accumulation() const = 0;
+};
+
 // Backends compiled into this build ("serial", "openmp", "cuda").
 std::vector<std::string> available_backends();
 // backend: one of available_backends(), or "" for the fastest available. Precision and the shape
 // kernels come from the scene: superquadric code is instantiated only if a species needs it.
 std::unique_ptr<Engine> make_engine(const Scene& scene, const std::string& backend = "");
+// A batch of members that can share one (members.hpp; throws tumbler::Error naming what differs).
+std::unique_ptr<BatchEngine> make_batch_engine(const std::vector<Scene>& members, const std::string& backend = "");
 
 }  // namespace tumbler

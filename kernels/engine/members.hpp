@@ -37,6 +37,7 @@ struct BatchMembers {
   std::vector<ModelTables> tables;
   std::vector<InsertionPlan> plans;
   std::vector<std::int64_t> id_base, next_id;  // member m's ids are id_base[m] + its ids alone
+  std::vector<std::int64_t> size;              // particles in the store
   std::vector<char> due;                       // host-side rebuild requests (insertion)
   std::vector<char> stopped;                   // stopped by the guard
   std::vector<double> omega, angle;            // the drum's angular velocity now, its angle

@@ -116,6 +116,12 @@ class Simulation {
   void guard_offenders(GuardTrip trip, double limit, int worst);
   void export_pair_history(const std::vector<std::int64_t>& ids, HostContactHistory& out) const;
   void import_pair_history(const RunState& s, const std::vector<std::int64_t>& ids);
+  // A batch's members one at a time (members.hpp): member m's rows of the batch's particles
+  // and of its state (from all = state()), with the ids and species it has alone; restore from
+  // every member's state (nullptr: a member that does not go on).
+  HostParticles member_particles(const HostParticles& all, int m) const;
+  RunState member_state(const RunState& all, int m) const;
+  void restore_members(const std::vector<const RunState*>& members);
   // Batch stages (members.hpp).
   void insert_member_batches(bool first);
   void rebuild_members();
@@ -173,8 +179,8 @@ class Simulation {
 #include "kernels/engine/detail/stepper_impl.hpp"
 #include "kernels/engine/detail/stepper_forces.hpp"
 #include "kernels/engine/detail/stepper_guard.hpp"
-#include "kernels/engine/detail/stepper_snapshot.hpp"
 #include "kernels/engine/detail/stepper_members.hpp"
+#include "kernels/engine/detail/stepper_snapshot.hpp"
 
 // Every backend/precision/shape combination is compiled once, in kernels/engine/backends/<backend>_<real>.cpp;
 // other translation units (tests, benchmarks) link to it instead of instantiating it again.

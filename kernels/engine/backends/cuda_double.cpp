@@ -11,5 +11,6 @@ template class tumbler::Simulation<double, Kokkos::Cuda, true>;
 
 namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_cuda_double(const Scene& s) { return make_engine_for<double, Kokkos::Cuda>(s, "cuda"); }
+std::unique_ptr<BatchEngine> make_batch_engine_cuda_double(const std::vector<Scene>& m) { return make_batch_engine_for<double, Kokkos::Cuda>(m, "cuda"); }
 }  // namespace tumbler::detail
 #endif

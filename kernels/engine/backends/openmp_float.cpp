@@ -11,5 +11,6 @@ template class tumbler::Simulation<float, Kokkos::OpenMP, true>;
 
 namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_openmp_float(const Scene& s) { return make_engine_for<float, Kokkos::OpenMP>(s, "openmp"); }
+std::unique_ptr<BatchEngine> make_batch_engine_openmp_float(const std::vector<Scene>& m) { return make_batch_engine_for<float, Kokkos::OpenMP>(m, "openmp"); }
 }  // namespace tumbler::detail
 #endif

@@ -11,5 +11,6 @@ template class tumbler::Simulation<double, Kokkos::Serial, true>;
 
 namespace tumbler::detail {
 std::unique_ptr<Engine> make_engine_serial_double(const Scene& s) { return make_engine_for<double, Kokkos::Serial>(s, "serial"); }
+std::unique_ptr<BatchEngine> make_batch_engine_serial_double(const std::vector<Scene>& m) { return make_batch_engine_for<double, Kokkos::Serial>(m, "serial"); }
 }  // namespace tumbler::detail
 #endif

@@ -125,14 +125,17 @@ void Simulation<Real, Exec, HasSQ>::predict_rebuild() {
   auto species = p_.species; auto sp = dev_.species;
   const Domain<Position> dom = domain_cast<Position>(search_.domain);
   const Real dt = dt_, half = Real(0.5) * dt_;
+  const Real limit2 = Real(0.25) * search_.skin * search_.skin;
+  auto member_due = member_due_;  // a batch's members flag themselves (members.hpp)
   Real m2 = 0;
   Kokkos::parallel_reduce(
       "tumbler::predict_rebuild", Kokkos::RangePolicy<Exec>(0, n),
       KOKKOS_LAMBDA(int i, Real& m) {
-        const Real inv_mass = sp(species(i)).inv_mass;
-        const Real d2 = Real(norm2(dom.separation(drift_position(load3<Position>(x, i), load3<Real>(v, i), load3<Real>(f, i), inv_mass, dt, half),
+        const SpeciesParams<Real>& s = sp(species(i));
+        const Real d2 = Real(norm2(dom.separation(drift_position(load3<Position>(x, i), load3<Real>(v, i), load3<Real>(f, i), s.inv_mass, dt, half),
                                                   load3<Position>(xb, i))));
         if (d2 > m) m = d2;
+        if (member_due.data() != nullptr && d2 > limit2) member_due(s.member) = 1;
       },
       Kokkos::Max<Real>(m2));
   if (m2 > Real(0.25) * search_.skin * search_.skin) search_.due = true;

@@ -48,6 +48,7 @@ Simulation<Real, Exec, HasSQ>::Simulation(const std::vector<Scene>& members) {
     base += std::int64_t(b.scenes[m].particles.size()) + b.plans.back().total;
   }
   b.due.assign(b.count, 1);
+  b.size.assign(b.count, 0);
   b.stopped.assign(b.count, 0);
   b.omega.assign(b.count, 0.0);
   b.angle.assign(b.count, 0.0);
@@ -282,12 +283,11 @@ void Simulation<Real, Exec, HasSQ>::rebuild() {
 
 // ---- host copies -----------------------------------------------------------------------------
 
-template <class Real, class Exec, bool HasSQ>
-EnergyReport Simulation<Real, Exec, HasSQ>::energy() const {
-  const HostParticles h = host_particles();
+// Energies and momenta of host particles of the given species tables, under gravity g.
+inline EnergyReport energy_of(const HostParticles& h, const ModelTables& tables, const Vec3d& gravity) {
   EnergyReport e;
   for (std::size_t i = 0; i < h.n; ++i) {
-    const auto& s = tables_.species[h.species(i)];
+    const auto& s = tables.species[h.species(i)];
     double v2 = 0;
     for (int d = 0; d < 3; ++d) v2 += h.v(i, d) * h.v(i, d);
     e.kinetic_translational += 0.5 * s.mass * v2;
@@ -299,12 +299,17 @@ EnergyReport Simulation<Real, Exec, HasSQ>::energy() const {
     const Vec3<double> p{s.mass * h.v(i, 0), s.mass * h.v(i, 1), s.mass * h.v(i, 2)};
     const Vec3<double> lx = cross(x, p) + L;
     for (int d = 0; d < 3; ++d) {
-      e.potential_gravity -= s.mass * scene_.simulation.gravity[d] * x[d];
+      e.potential_gravity -= s.mass * gravity[d] * x[d];
       e.momentum[d] += p[d];
       e.angular_momentum[d] += lx[d];
     }
   }
   return e;
+}
+
+template <class Real, class Exec, bool HasSQ>
+EnergyReport Simulation<Real, Exec, HasSQ>::energy() const {
+  return energy_of(host_particles(), tables_, scene_.simulation.gravity);
 }
 
 template <class Real, class Exec, bool HasSQ>

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <vector>
 
+#include "core/error.hpp"
+
 namespace tumbler {
 
 namespace detail {
@@ -56,12 +58,14 @@ void Simulation<Real, Exec, HasSQ>::insert_member_batches(bool first) {
       shift(given);
       ensure_capacity(p_.size + given.size());
       append_particles(p_, wall_history_, given, b.next_id[m]);
+      b.size[m] += std::int64_t(given.size());
     }
     if (b.plans[m].done()) { b.due[m] = 1; continue; }
     NewParticles batch = b.plans[m].next_batch(b.scenes[m], b.tables[m], existing[m]);
     shift(batch);
     ensure_capacity(p_.size + batch.size());
     append_particles(p_, wall_history_, batch, b.next_id[m]);
+    b.size[m] += std::int64_t(batch.size());
     b.due[m] = 1;
   }
   search_.due = true;
@@ -189,8 +193,130 @@ void Simulation<Real, Exec, HasSQ>::check_member_guard() {
     g.wall_overlap_ratio = g.trip == GuardTrip::WallOverlap ? report_.max_wall_overlap_ratio : 0.0;
     b.trips[m] = g;
     b.stopped[m] = 1;
+    b.size[m] = 0;
     search_.due = true;  // its particles leave at the next rebuild; no other member's lists change
   }
+}
+
+template <class Real, class Exec, bool HasSQ>
+HostParticles Simulation<Real, Exec, HasSQ>::member_particles(const HostParticles& all, int m) const {
+  const int S = batch_.species_per_member;
+  const std::int64_t base = batch_.id_base[std::size_t(m)];
+  std::vector<std::size_t> rows;
+  for (std::size_t i = 0; i < all.n; ++i)
+    if (all.species(i) / S == m) rows.push_back(i);
+  HostParticles h;
+  h.allocate(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const std::size_t i = rows[k];
+    for (int d = 0; d < 3; ++d) { h.x(k, d) = all.x(i, d); h.v(k, d) = all.v(i, d); h.omega(k, d) = all.omega(i, d); }
+    for (int d = 0; d < 4; ++d) h.q(k, d) = all.q(i, d);
+    h.species(k) = all.species(i) - m * S;
+    h.id(k) = all.id(i) - base;
+  }
+  return h;
+}
+
+template <class Real, class Exec, bool HasSQ>
+RunState Simulation<Real, Exec, HasSQ>::member_state(const RunState& all, int m) const {
+  const BatchMembers& b = batch_;
+  const std::size_t mm = std::size_t(m);
+  const int S = b.species_per_member;
+  const std::int64_t base = b.id_base[mm], end = mm + 1 < b.id_base.size() ? b.id_base[mm + 1] : next_id_;
+  RunState s;
+  s.step = all.step;
+  s.time = all.time;
+  s.drum_angle = b.angle[mm];
+  s.next_id = b.next_id[mm] - base;
+  s.inserted = b.plans[mm].inserted;
+  s.inserted_per_species = b.plans[mm].inserted_per_species;
+  s.rng_state = b.plans[mm].rng.state;
+  s.scene_text = b.scenes[mm].source_text;
+  s.precision = all.precision;
+  s.particles = member_particles(all.particles, m);
+  for (std::size_t i = 0; i < all.particles.n; ++i) {
+    if (all.particles.species(i) / S != m) continue;
+    for (int d = 0; d < 3; ++d) {
+      s.build_positions.push_back(all.build_positions[3 * i + d]);
+      s.forces.push_back(all.forces[3 * i + d]);
+      s.torques.push_back(all.torques[3 * i + d]);
+    }
+  }
+  const std::size_t w = std::size_t(all.history.width);
+  s.history.width = all.history.width;
+  for (std::size_t c = 0; c < all.history.owner_id.size(); ++c) {
+    const std::int64_t o = all.history.owner_id[c], p = all.history.partner_id[c];
+    if (o < base || o >= end) continue;
+    s.history.owner_id.push_back(o - base);
+    s.history.partner_id.push_back(p >= 0 ? p - base : p);
+    s.history.values.insert(s.history.values.end(), all.history.values.begin() + std::ptrdiff_t(c * w),
+                            all.history.values.begin() + std::ptrdiff_t((c + 1) * w));
+  }
+  return s;
+}
+
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::restore_members(const std::vector<const RunState*>& members) {
+  BatchMembers& b = batch_;
+  if (int(members.size()) != b.count) throw Error("batch", "restore needs a state for every member (or none for a stopped one)");
+  const RunState* first = nullptr;
+  for (const RunState* s : members) if (s && !first) first = s;
+  if (!first) throw Error("batch", "no member has a state to go on from");
+  const int S = b.species_per_member;
+  RunState all;
+  all.step = first->step;
+  all.time = first->time;
+  all.next_id = next_id_;
+  all.precision = first->precision;
+  all.history.width = first->history.width;
+  std::size_t n = 0;
+  for (const RunState* s : members) if (s) n += s->particles.n;
+  all.particles.allocate(n);
+  std::size_t row = 0;
+  for (int m = 0; m < b.count; ++m) {
+    const RunState* s = members[std::size_t(m)];
+    b.stopped[m] = s == nullptr;
+    b.size[m] = 0;
+    if (!s) continue;
+    if (s->step != first->step)
+      throw Error("batch", "member " + std::to_string(m) + "'s state is at step " + std::to_string(s->step) + ", another's at step " +
+                  std::to_string(first->step), "states written together (a batch's checkpoints)");
+    if (s->history.width != all.history.width && !s->history.owner_id.empty())
+      throw Error("batch", "member " + std::to_string(m) + "'s contact history has another width");
+    const std::int64_t base = b.id_base[std::size_t(m)];
+    for (std::size_t i = 0; i < s->particles.n; ++i, ++row) {
+      for (int d = 0; d < 3; ++d) {
+        all.particles.x(row, d) = s->particles.x(i, d); all.particles.v(row, d) = s->particles.v(i, d);
+        all.particles.omega(row, d) = s->particles.omega(i, d);
+      }
+      for (int d = 0; d < 4; ++d) all.particles.q(row, d) = s->particles.q(i, d);
+      all.particles.species(row) = s->particles.species(i) + m * S;
+      all.particles.id(row) = s->particles.id(i) + base;
+    }
+    all.build_positions.insert(all.build_positions.end(), s->build_positions.begin(), s->build_positions.end());
+    all.forces.insert(all.forces.end(), s->forces.begin(), s->forces.end());
+    all.torques.insert(all.torques.end(), s->torques.begin(), s->torques.end());
+    for (std::size_t c = 0; c < s->history.owner_id.size(); ++c) {
+      all.history.owner_id.push_back(s->history.owner_id[c] + base);
+      const std::int64_t p = s->history.partner_id[c];
+      all.history.partner_id.push_back(p >= 0 ? p + base : p);
+    }
+    all.history.values.insert(all.history.values.end(), s->history.values.begin(), s->history.values.end());
+    InsertionPlan& pl = b.plans[std::size_t(m)];
+    pl.inserted = s->inserted;
+    if (!s->inserted_per_species.empty()) pl.inserted_per_species = s->inserted_per_species;
+    pl.rng.state = s->rng_state;
+    b.next_id[m] = base + s->next_id;
+    b.angle[m] = s->drum_angle;
+    b.size[m] = std::int64_t(s->particles.n);
+  }
+  auto gone = Kokkos::create_mirror_view(member_gone_);
+  for (int m = 0; m < b.count; ++m) gone(m) = b.stopped[m] ? 1 : 0;
+  Kokkos::deep_copy(member_gone_, gone);
+  std::fill(b.due.begin(), b.due.end(), 0);
+  restore(all);
+  report_.inserted = report_.to_insert = 0;
+  for (const auto& pl : b.plans) { report_.inserted += pl.inserted; report_.to_insert += pl.total; }
 }
 
 }  // namespace tumbler

@@ -159,7 +159,14 @@ void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
   update_drum(time_);
   // The lists exactly as they were: from the build positions, in the stored order.
   const int ni = int(n);
-  bin_particles(search_.x_build, ni, search_.cell_size, search_.domain, search_.grid);
+  if (batch_.enabled()) {
+    Kokkos::deep_copy(member_due_, 0);
+    bin_member_particles(search_.x_build, ni, detail::BatchMemberOf<Real, Exec>{p_.species, dev_.species, member_gone_}, batch_.count,
+                         search_.cell_size, search_.grid);
+    rebuild_all_ = false;
+  } else {
+    bin_particles(search_.x_build, ni, search_.cell_size, search_.domain, search_.grid);
+  }
   search_.build_lists(search_.x_build, p_.id, p_.species, dev_.species, ni, !acc_.wants_full_list());
   for (int ty = 0; ty < kTypes; ++ty) search_.lists_prev[ty] = NeighborList<Exec>{};
   search_.prev_n = ni;
