@@ -189,16 +189,63 @@ TEST(EnsembleRun, MembersRunTwoAtATimeGiveTheSameResults) {
     EXPECT_EQ(positions(dir / "x" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
 }
 
+// The members as one batch (one particle store through one set of kernels): each member's end
+// state bit for bit the one it has run by itself, on Serial; a stopped batch checkpoints every
+// member at one step and resumes to the same bits; on OpenMP the batch runs every member to its
+// end time with all its particles.
+TEST(EnsembleRun, MembersAsOneBatchGiveTheirOwnResults) {
+  const fs::path dir = tumbler::test::fresh_dir("ensemble", "batch");
+  const fs::path scene = write_scene(dir, kEnsemble);
+  ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "seq").string() + " --backend serial --quiet").rc, 0);
+  const Result batch = run("run " + scene.string() + " --out " + (dir / "batch").string() + " --batch --backend serial --quiet");
+  ASSERT_EQ(batch.rc, 0) << batch.out;
+  EXPECT_NE(batch.out.find("4 members as one batch"), std::string::npos) << batch.out;
+  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+    EXPECT_EQ(positions(dir / "batch" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
+    EXPECT_TRUE(fs::exists(dir / "batch" / m / "trajectory.h5")) << m;
+    EXPECT_TRUE(fs::exists(dir / "batch" / m / "run.log")) << m;
+  }
+  const Result stopped = run("run " + scene.string() + " --out " + (dir / "x").string() + " --batch --backend serial --quiet --stop-after 0");
+  EXPECT_EQ(stopped.rc, 130) << stopped.out;
+  EXPECT_NE(stopped.out.find("--batch --resume " + (dir / "x").string()), std::string::npos) << stopped.out;
+  double t_stop = -1;
+  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+    const double t = end_time(dir / "x" / m / "checkpoint.h5");
+    if (t_stop < 0) t_stop = t;
+    EXPECT_EQ(t, t_stop) << m << ": every member stops at the same step";
+  }
+  EXPECT_LT(t_stop, 0.03);
+  const Result resumed = run("run " + scene.string() + " --resume " + (dir / "x").string() + " --batch --backend serial --quiet");
+  ASSERT_EQ(resumed.rc, 0) << resumed.out;
+  for (const char* m : {"member_000", "member_001", "member_002", "member_003"})
+    EXPECT_EQ(positions(dir / "x" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
+  const Result omp = run("run " + scene.string() + " --out " + (dir / "omp").string() + " --batch --backend openmp --quiet");
+  ASSERT_EQ(omp.rc, 0) << omp.out;
+  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+    EXPECT_NEAR(end_time(dir / "omp" / m / "checkpoint.h5"), 0.03, 1e-12) << m;
+    EXPECT_EQ(positions(dir / "omp" / m / "checkpoint.h5").size(), positions(dir / "seq" / m / "checkpoint.h5").size()) << m;
+  }
+  // A batch is one process, and for ensembles.
+  const Result both = run("run " + scene.string() + " --out " + (dir / "both").string() + " --batch --jobs 2");
+  EXPECT_EQ(both.rc, 1);
+  EXPECT_NE(both.out.find("a batch is one process"), std::string::npos) << both.out;
+  const fs::path one = dir / "one.toml";
+  std::ofstream(one) << std::string(kEnsemble).substr(0, std::string(kEnsemble).find("[ensemble]"));
+  const Result single = run("run " + one.string() + " --out " + (dir / "one").string() + " --batch");
+  EXPECT_EQ(single.rc, 1);
+  EXPECT_NE(single.out.find("not an ensemble"), std::string::npos) << single.out;
+}
+
 // A member that blows up (Young's modulus 1e5 times the time step's limit) is stopped by the
 // guard alone: the ensemble names it with its values, the other member finishes, exit code 3;
-// the same one after another and two at a time.
+// the same one after another, two at a time and as one batch.
 TEST(EnsembleRun, AnUnstableMemberStopsAloneAndIsNamed) {
   const fs::path dir = tumbler::test::fresh_dir("ensemble", "unstable");
   std::string text(kEnsemble);
   text = text.substr(0, text.find("[ensemble]")) + "[ensemble]\n[ensemble.vary]\n\"material.glass.youngs_modulus\" = [5e6, 5e11]\n";
   const fs::path scene = write_scene(dir, text);
-  for (const char* how : {"--backend serial", "--jobs 2"}) {
-    const fs::path out = dir / (std::string("out") + (how[2] == 'j' ? "_jobs" : "_seq"));
+  for (const char* how : {"--backend serial", "--jobs 2", "--batch --backend serial"}) {
+    const fs::path out = dir / (std::string("out") + (how[2] == 'j' ? "_jobs" : how[2] == 'b' ? "_batch" : "_seq"));
     const Result r = run("run " + scene.string() + " --out " + out.string() + " --quiet " + how);
     EXPECT_EQ(r.rc, 3) << how << "\n" << r.out;
     EXPECT_NE(r.out.find("1 of 2 members finished; unstable:"), std::string::npos) << how << "\n" << r.out;
