@@ -39,6 +39,7 @@ struct ClosingPass {
   // (limit2: its square) are flagged for the next rebuild.
   Kokkos::View<int*, mem> member_due = {};
   Real limit2 = 0;
+  int member_materials = 1;  // a particle's member: its material / member_materials
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, detail::KickStats<Real>& st) const {
     const SpeciesParams<Real>& s = sp(species(i));
@@ -68,7 +69,7 @@ struct ClosingPass {
     // The next opening half-kick and drift move x by dt (v + dt/2 f / m): the same expression.
     const Real d2 = Real(norm2(domain.separation(drift_position(xp, vn, fi, s.inv_mass, dt, half), load3<Position>(x_build, i))));
     if (d2 > st.disp2) st.disp2 = d2;
-    if (member_due.data() != nullptr && d2 > limit2) member_due(s.member) = 1;
+    if (member_due.data() != nullptr && d2 > limit2) member_due(s.material / member_materials) = 1;
   }
 };
 

@@ -50,7 +50,7 @@ void upload_species(const Scene& scene, const ModelTables& tables, bool has_sq, 
   for (std::size_t k = 0; k < ns; ++k) {
     const auto& s = tables.species[k];
     SpeciesParams<Real> r;
-    r.shape = s.shape; r.material = s.material; r.member = s.member; r.radius = Real(s.radius);
+    r.shape = s.shape; r.material = s.material; r.radius = Real(s.radius);
     r.a = Real(s.a); r.b = Real(s.b); r.c = Real(s.c); r.n1 = Real(s.n1); r.n2 = Real(s.n2);
     r.mass = Real(s.mass); r.inv_mass = Real(s.inv_mass);
     for (int e = 0; e < 3; ++e) { r.inertia[e] = Real(s.inertia[e]); r.inv_inertia[e] = Real(s.inv_inertia[e]); }

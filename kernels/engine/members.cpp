@@ -16,7 +16,6 @@ ModelTables merge_member_tables(const std::vector<ModelTables>& members) {
     for (std::size_t s = 0; s < ns; ++s) {
       SpeciesParams<double> p = a.species[s];
       p.material += int(m * nm);
-      p.member = int(m);
       t.species.push_back(p);
       t.species_names.push_back(a.species_names[s]);
     }

@@ -3,8 +3,8 @@
 //
 // How members stay apart and stay themselves (docs/architecture.md, "Batches"):
 //  - A member's species and materials are its own rows of the batch's tables (member m's species
-//    s is row m S + s, its material k is m K + k; SpeciesParams::member names the member), so a
-//    pair or a wall reads the member's coefficients with no test.
+//    s is row m S + s, its material k is m K + k, so a particle's member is its material / K), and
+//    a pair or a wall reads the member's coefficients with no test.
 //  - Each member bins into the grid it would have alone, stacked along z with one empty layer
 //    between members (kernels/search/binning.hpp, MemberGrid): no list ever pairs two members,
 //    and a member's particles keep the order and the lists they have alone.

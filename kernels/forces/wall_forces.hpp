@@ -64,9 +64,13 @@ struct WallForces {
   Kokkos::View<Real**, mem> history;  // (particle, 3 x wall slot): tangential springs
   Real omega_d = 0;                   // the drum's angular velocity this step
   // A batch (kernels/engine/members.hpp): each member's drum turns at its own rate, and a member's
-  // wall materials are its own rows (member m's material k is m member_materials + k).
+  // wall materials are its own rows (member m's material k is m member_materials + k, so a
+  // particle's member is its material / member_materials). 0 outside a batch.
   Kokkos::View<const Real*, mem> member_omega;
   int member_materials = 0;
+  KOKKOS_INLINE_FUNCTION int material_offset(const SpeciesParams<Real>& s) const {
+    return member_materials > 0 ? s.material / member_materials * member_materials : 0;
+  }
   Real dt = 0;
   bool bounding = false;              // curvature rule "bounding" (R* of the bounding sphere)
 
@@ -111,7 +115,7 @@ struct WallForces {
   KOKKOS_INLINE_FUNCTION void operator()(const Particle& p, const Vec3<Position>& xp, bool sq, const Quat<Real>& qi) const {
     Real r_eff = p.s.radius;
     if (has_drum) drum_walls(p, xp, sq, qi, r_eff);
-    const int moff = p.s.member * member_materials;
+    const int moff = material_offset(p.s);
     for (int k = 0; k < nplanes; ++k) {
       const WallTouch<Real> pt = plane_touch(p.s, sq, qi, plane_seen_from<Real>(planes(k), xp), r_eff);
       apply(p, pt, r_eff, (has_drum ? 3 : 0) + k, planes(k).material + moff, Vec3<Real>{}, Vec3<Real>{});
@@ -133,8 +137,8 @@ struct WallForces {
         m = superquadric_mantle_touch(s, Vec3<Real>{}, qi, dr, r_eff, bounding, &excess);
       }
     }
-    const Real w = member_omega.data() != nullptr ? member_omega(s.member) : omega_d;
-    const int moff = s.member * member_materials;
+    const int moff = material_offset(s);
+    const Real w = member_materials > 0 ? member_omega(moff / member_materials) : omega_d;
     const Vec3<Real> drum_w = w * dr.axis;
     apply(p, m, r_eff, 0, dr.mantle_material + moff, m.overlap > Real(0) ? drum_velocity(dr, w, m.point) : Vec3<Real>{}, drum_w);
     if (dr.end_plates) {

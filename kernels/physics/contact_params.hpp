@@ -11,7 +11,6 @@ template <class Real>
 struct SpeciesParams {
   int shape = kSphere;
   int material = 0;
-  int member = 0;              // the ensemble member it belongs to (0 outside a batch; kernels/engine/members.hpp)
   Real radius = 0;             // bounding radius (the radius of a sphere)
   Real a = 0, b = 0, c = 0;    // semi-axes (a = b = c = radius for a sphere)
   Real n1 = 2, n2 = 2;         // blockiness

@@ -73,6 +73,7 @@ void Simulation<Real, Exec, HasSQ>::wall_forces_and_close_kick(bool kick) {
   if (batch_.enabled()) {
     pass.member_due = member_due_;
     pass.limit2 = Real(0.25) * search_.skin * search_.skin;
+    pass.member_materials = batch_.materials_per_member;
   }
   Kokkos::parallel_reduce("tumbler::walls_and_kick", Kokkos::RangePolicy<Exec>(0, int(p_.size)), pass,
                           Kokkos::Sum<detail::KickStats<Real>, mem>(kick_stats_));
@@ -127,6 +128,7 @@ void Simulation<Real, Exec, HasSQ>::predict_rebuild() {
   const Real dt = dt_, half = Real(0.5) * dt_;
   const Real limit2 = Real(0.25) * search_.skin * search_.skin;
   auto member_due = member_due_;  // a batch's members flag themselves (members.hpp)
+  const int mats = std::max(1, batch_.materials_per_member);
   Real m2 = 0;
   Kokkos::parallel_reduce(
       "tumbler::predict_rebuild", Kokkos::RangePolicy<Exec>(0, n),
@@ -135,7 +137,7 @@ void Simulation<Real, Exec, HasSQ>::predict_rebuild() {
         const Real d2 = Real(norm2(dom.separation(drift_position(load3<Position>(x, i), load3<Real>(v, i), load3<Real>(f, i), s.inv_mass, dt, half),
                                                   load3<Position>(xb, i))));
         if (d2 > m) m = d2;
-        if (member_due.data() != nullptr && d2 > limit2) member_due(s.member) = 1;
+        if (member_due.data() != nullptr && d2 > limit2) member_due(s.material / mats) = 1;
       },
       Kokkos::Max<Real>(m2));
   if (m2 > Real(0.25) * search_.skin * search_.skin) search_.due = true;

@@ -19,8 +19,9 @@ struct BatchMemberOf {
   Kokkos::View<const int*, typename Exec::memory_space> species;
   Kokkos::View<const SpeciesParams<Real>*, typename Exec::memory_space> sp;
   Kokkos::View<const int*, typename Exec::memory_space> gone;
+  int materials_per_member;
   KOKKOS_INLINE_FUNCTION int operator()(int i) const {
-    const int m = sp(species(i)).member;
+    const int m = sp(species(i)).material / materials_per_member;
     return gone(m) ? -1 : m;
   }
 };
@@ -78,9 +79,10 @@ void Simulation<Real, Exec, HasSQ>::hold_build_positions(int n) {
   detail::ensure_rows(x_hold_, p_.capacity, "x_hold");
   auto x = p_.x; auto xb = search_.x_build; auto hold = x_hold_;
   auto species = p_.species; auto sp = dev_.species; auto now = member_due_;
+  const int mats = batch_.materials_per_member;
   Kokkos::parallel_for("tumbler::hold_positions", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
     for (int d = 0; d < 3; ++d) hold(i, d) = x(i, d);
-    if (!now(sp(species(i)).member))
+    if (!now(sp(species(i)).material / mats))
       for (int d = 0; d < 3; ++d) x(i, d) = xb(i, d);
   });
 }
@@ -112,7 +114,7 @@ void Simulation<Real, Exec, HasSQ>::rebuild_members() {
   Kokkos::deep_copy(member_due_, mask);
   Kokkos::deep_copy(member_gone_, gone);
   if (keep_old) hold_build_positions(n);
-  const detail::BatchMemberOf<Real, Exec> member_of{p_.species, dev_.species, member_gone_};
+  const detail::BatchMemberOf<Real, Exec> member_of{p_.species, dev_.species, member_gone_, b.materials_per_member};
   const int kept = bin_member_particles(p_.x, n, member_of, b.count, search_.cell_size, search_.grid);
   const typename ParticleStore<Real, Exec>::IdView old_ids =
       reorder_.apply(p_, wall_history_, search_.grid, kept, search_.x_build, keep_old ? &x_hold_ : nullptr);
