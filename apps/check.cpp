@@ -7,6 +7,7 @@
 
 #include "apps/commands.hpp"
 #include "apps/driver/scene_summary.hpp"
+#include "core/error.hpp"
 #include "io/ensemble.hpp"
 #include "io/initial_state.hpp"
 #include "io/scene_reader.hpp"
@@ -23,8 +24,17 @@ Scene list_members(const io::Ensemble& e, const std::string& path) {
   const std::size_t shown = std::min<std::size_t>(e.members.size(), 40);
   for (std::size_t k = 0; k < shown; ++k) fmt::print("  {}  {}\n", e.members[k].name(), e.members[k].describe());
   if (shown < e.members.size()) fmt::print("  ... and {} more (members.csv in the run's folder lists them all)\n", e.members.size() - shown);
+  // Whether they can share one particle store (tumbler run --batch), or why not.
+  std::vector<Scene> scenes;
+  for (const io::EnsembleMember& m : e.members) scenes.push_back(io::parse_scene(m.scene_text, path + " [" + m.name() + "]"));
+  try {
+    make_batch_engine(scenes);
+    fmt::print("the members can run as one batch (tumbler run --batch: one particle store, one set of kernels)\n");
+  } catch (const Error& err) {
+    fmt::print("the members cannot run as one batch (--batch): {}\n", err.what());
+  }
   fmt::print("every member's scene is valid; the first one in detail:\n");
-  return io::parse_scene(e.members.front().scene_text, path + " [" + e.members.front().name() + "]");
+  return scenes.front();
 }
 }  // namespace
 

@@ -2,7 +2,7 @@
 // JSON object with particle-steps per second, per backend, thread count and precision.
 //   bench_drum SCENE [--settle-steps S] [--steps N] [--backend serial|openmp|cuda] [--float]
 //              [--accumulation A] [--pair-policy range|team [--team-size T] [--vector-length V]]
-//              [--solve-lanes W] [--save CKPT | --resume CKPT [--tile K]]
+//              [--solve-lanes W] [--save CKPT | --resume CKPT [--tile K | --members M]]
 // --pair-policy team: the row kernels on a team policy, T rows per team, V vector lanes per row
 // (kernels/forces/accumulation.hpp; 0 = the backend's default), for measuring the GPU's choices.
 // --solve-lanes W: ellipsoid solves W side by side on host backends (4, 8, 16; 1 one at a time;
@@ -10,6 +10,8 @@
 // --save with --resume writes the state after the timed steps (for comparing two builds bit by bit).
 // --tile K replicates the resumed bed K times along the drum axis in a drum K times as long: a
 // settled bed of any size without settling it (scaling runs; contact springs start at zero).
+// --members M runs M copies of the resumed bed as one batch of ensemble members
+// (kernels/engine/members.hpp): the same particles and contacts as --tile M, in M drums.
 // memory_bytes_per_particle: growth of the resident set from before the engine was made to the
 // end of the timed steps, per particle (SoA arrays, neighbour list, contact history, bins).
 // device_memory_bytes_per_particle (CUDA builds): growth of the GPU memory in use over the same
@@ -120,7 +122,7 @@ int main(int argc, char** argv) {
   long settle = 20000, steps = 2000;
   bool use_float = false;
   std::string acc, save, resume, policy;
-  int tile = 1, team_size = 0, vector_length = 0, solve_lanes = 0;
+  int tile = 1, members = 1, team_size = 0, vector_length = 0, solve_lanes = 0;
   for (int k = 2; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&] { return k + 1 < argc ? std::string(argv[++k]) : std::string(); };
@@ -132,6 +134,7 @@ int main(int argc, char** argv) {
     else if (a == "--save") save = next();      // write the settled state here (with --resume: the state after the timed steps)
     else if (a == "--resume") resume = next();  // start from a saved settled state
     else if (a == "--tile") tile = std::atoi(next().c_str());
+    else if (a == "--members") members = std::atoi(next().c_str());
     else if (a == "--pair-policy") policy = next();
     else if (a == "--team-size") team_size = std::atoi(next().c_str());
     else if (a == "--vector-length") vector_length = std::atoi(next().c_str());
@@ -153,6 +156,8 @@ int main(int argc, char** argv) {
     s.numerics.vector_length = vector_length;
     s.numerics.solve_lanes = solve_lanes;
     if (tile < 1 || (tile > 1 && resume.empty())) throw tumbler::Error("--tile", "K = " + std::to_string(tile), "K >= 1, with --resume");
+    if (members < 1 || (members > 1 && (resume.empty() || tile > 1)))
+      throw tumbler::Error("--members", "M = " + std::to_string(members), "M >= 1, with --resume and without --tile");
     tumbler::RunState start;
     if (!resume.empty()) {
       start = tumbler::io::read_checkpoint(resume);
@@ -165,34 +170,47 @@ int main(int argc, char** argv) {
       Kokkos::Tools::Experimental::set_allocate_data_callback(on_allocate);
       Kokkos::Tools::Experimental::set_deallocate_data_callback(on_deallocate);
     }
-    auto e = tumbler::make_engine(s, backend);
-    if (resume.empty()) {
-      e->setup();
-      e->advance(settle);
-      if (!save.empty()) tumbler::io::write_checkpoint(save, e->state());
+    std::unique_ptr<tumbler::Engine> e;
+    std::unique_ptr<tumbler::BatchEngine> batch;
+    if (members > 1) {
+      batch = tumbler::make_batch_engine(std::vector<tumbler::Scene>(std::size_t(members), s), backend);
+      batch->restore(std::vector<const tumbler::RunState*>(std::size_t(members), &start));
     } else {
-      e->restore(start);
+      e = tumbler::make_engine(s, backend);
+      if (resume.empty()) {
+        e->setup();
+        e->advance(settle);
+        if (!save.empty()) tumbler::io::write_checkpoint(save, e->state());
+      } else {
+        e->restore(start);
+      }
     }
-    const auto rb = e->report().rebuilds;
+    const auto report = [&]() -> const tumbler::StepReport& { return batch ? batch->report() : e->report(); };
+    const auto size = [&] { return batch ? batch->size() : e->size(); };
+    const auto rb = report().rebuilds;
     const auto t0 = std::chrono::steady_clock::now();
-    e->advance(steps);
+    if (batch) batch->advance(steps);
+    else e->advance(steps);
     Kokkos::fence();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!resume.empty() && !save.empty()) tumbler::io::write_checkpoint(save, e->state());
-    const auto& r = e->report();
-    const double rate = double(steps) * double(e->size()) / wall;
+    if (!resume.empty() && !save.empty() && e) tumbler::io::write_checkpoint(save, e->state());
+    const auto& r = report();
+    const double rate = double(steps) * double(size()) / wall;
+    const std::string backend_name = batch ? batch->backend() : e->backend();
+    const std::string precision_name = batch ? batch->precision() : e->precision();
+    const std::string accumulation_name = batch ? batch->accumulation() : e->accumulation();
     std::printf(
-        "{\"scene\": \"%s\", \"particles\": %zu, \"backend\": \"%s\", \"threads\": %d, \"precision\": \"%s\", "
+        "{\"scene\": \"%s\", \"members\": %d, \"particles\": %zu, \"backend\": \"%s\", \"threads\": %d, \"precision\": \"%s\", "
         "\"accumulation\": \"%s\", \"pair_policy\": \"%s\", \"team_size\": %d, \"vector_length\": %d, \"solve_lanes\": %d, \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"contacts\": %d, "
         "\"wall_contacts\": %d, \"rebuilds\": %lld, \"neighbor_pairs\": %lld, \"newton_solves\": %lld, \"newton_iterations\": %lld, "
         "\"newton_fallbacks\": %lld, \"memory_bytes_per_particle\": %.0f, \"device_memory_bytes_per_particle\": %.0f, "
         "\"engine_bytes_per_particle\": %.0f}\n",
-        scene_path.c_str(), e->size(), e->backend().c_str(), Kokkos::DefaultHostExecutionSpace().concurrency(),
-        e->precision().c_str(), e->accumulation().c_str(), policy == "team" ? "team" : "range", team_size, vector_length, solve_lanes, steps, wall, rate, r.contacts, r.wall_contacts,
+        scene_path.c_str(), members, size(), backend_name.c_str(), Kokkos::DefaultHostExecutionSpace().concurrency(),
+        precision_name.c_str(), accumulation_name.c_str(), policy == "team" ? "team" : "range", team_size, vector_length, solve_lanes, steps, wall, rate, r.contacts, r.wall_contacts,
         (long long)(r.rebuilds - rb), (long long)r.neighbor_pairs, (long long)r.newton_solves, (long long)r.newton_iterations,
-        (long long)r.newton_fallbacks, (max_rss_bytes() - rss0) / double(std::max<std::size_t>(e->size(), 1)),
-        (device_used_bytes() - dev0) / double(std::max<std::size_t>(e->size(), 1)),
-        count_allocations ? double(allocations().peak()) / double(std::max<std::size_t>(e->size(), 1)) : -1.0);
+        (long long)r.newton_fallbacks, (max_rss_bytes() - rss0) / double(std::max<std::size_t>(size(), 1)),
+        (device_used_bytes() - dev0) / double(std::max<std::size_t>(size(), 1)),
+        count_allocations ? double(allocations().peak()) / double(std::max<std::size_t>(size(), 1)) : -1.0);
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "bench_drum: error: %s\n", ex.what());
     rc = 1;

@@ -42,6 +42,7 @@ struct BatchMembers {
   std::vector<char> stopped;                   // stopped by the guard
   std::vector<double> omega, angle;            // the drum's angular velocity now, its angle
   std::vector<GuardReport> trips;              // why a stopped member stopped
+  double lowest_limit = -1;                    // the guard's lowest speed limit when last computed
   bool enabled() const { return count > 0; }
   int member_of_species(int s) const { return s / species_per_member; }
 };

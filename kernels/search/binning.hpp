@@ -243,18 +243,38 @@ int bin_member_particles(const XView& x, int n, const MemberOf& member_of, int m
     for (int d = 0; d < 3; ++d) { box(m, d) = Kokkos::reduction_identity<Real>::min(); box(m, 3 + d) = Kokkos::reduction_identity<Real>::max(); }
     count(m) = 0;
   });
-  Kokkos::parallel_for("tumbler::member_boxes", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
-    const int m = member_of(i);
-    if (m < 0) return;
-    for (int d = 0; d < 3; ++d) {
-      detail::atomic_min_real(&box(m, d), Real(x(i, d)));
-      detail::atomic_max_real(&box(m, 3 + d), Real(x(i, d)));
+  // Runs of particles of one member (the store is in member order after a rebuild, new particles
+  // at its end) are boxed in registers, each run then merged by atomics: a handful a chunk.
+  constexpr int kChunk = 64;
+  Kokkos::parallel_for("tumbler::member_boxes", Kokkos::RangePolicy<Exec>(0, (n + kChunk - 1) / kChunk), KOKKOS_LAMBDA(int c) {
+    const int end = (c + 1) * kChunk < n ? (c + 1) * kChunk : n;
+    int cur = -1, k = 0;
+    Real lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+    const auto flush = [&]() {
+      if (cur < 0 || k == 0) return;
+      for (int d = 0; d < 3; ++d) {
+        detail::atomic_min_real(&box(cur, d), lo[d]);
+        detail::atomic_max_real(&box(cur, 3 + d), hi[d]);
+      }
+      Kokkos::atomic_add(&count(cur), k);
+    };
+    for (int i = c * kChunk; i < end; ++i) {
+      const int m = member_of(i);
+      if (m < 0) continue;
+      if (m != cur) {
+        flush();
+        cur = m;
+        k = 0;
+        for (int d = 0; d < 3; ++d) { lo[d] = Kokkos::reduction_identity<Real>::min(); hi[d] = Kokkos::reduction_identity<Real>::max(); }
+      }
+      for (int d = 0; d < 3; ++d) { lo[d] = tmin(lo[d], Real(x(i, d))); hi[d] = tmax(hi[d], Real(x(i, d))); }
+      ++k;
     }
-    Kokkos::atomic_add(&count(m), 1);
+    flush();
   });
   const auto hbox = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), box);
   const auto hcount = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), count);
-  if (int(g.members.extent(0)) < members) g.members = Kokkos::View<MemberGrid<Real>*, mem>("member_grids", members);
+  if (int(g.members.extent(0)) < members) g.members = Kokkos::View<MemberGrid<Real>*, mem>(raw("member_grids"), members);
   auto hg = Kokkos::create_mirror_view(g.members);
   int kept = 0, nx = 1, ny = 1, nz = 0;
   for (int m = 0; m < members; ++m) {

@@ -265,6 +265,13 @@ TEST(EnsembleRun, CheckListsTheMembersAndTheirValues) {
   ASSERT_EQ(r.rc, 0) << r.out;
   EXPECT_NE(r.out.find("4 members (2 parameter set(s) x 2 seed(s), mode zip)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("member_003  interaction_default.friction = 0.8, seed = 4"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the members can run as one batch"), std::string::npos) << r.out;
+  // Members of different bead sizes have different neighbour cells: not one batch, and why.
+  const Result sizes = run("check " + write_scene(dir, std::string(kEnsemble) + "\"species.bead.radius\" = [0.002, 0.0025]\n").string() +
+                           " --sample-steps 0");
+  EXPECT_EQ(sizes.rc, 0) << sizes.out;
+  EXPECT_NE(sizes.out.find("cannot run as one batch (--batch): "), std::string::npos) << sizes.out;
+  EXPECT_NE(sizes.out.find("neighbour skin differs"), std::string::npos) << sizes.out;
   // --jobs is for ensembles.
   const fs::path one = dir / "one.toml";
   std::ofstream(one) << std::string(kEnsemble).substr(0, std::string(kEnsemble).find("[ensemble]"));

@@ -122,7 +122,7 @@ void Simulation<Real, Exec, HasSQ>::rebuild_members() {
   // old_ids still holds the leaving particles' rows: their entries are found by no one.
   search_.rebuild(p_, old_ids, dev_.species, !acc_.wants_full_list(), next_id_, report_);
   if (keep_old) restore_held_positions(kept);
-  Kokkos::deep_copy(member_due_, 0);
+  Kokkos::deep_copy(Exec(), member_due_, 0);
   std::fill(b.due.begin(), b.due.end(), 0);
   rebuild_all_ = false;
 }
@@ -137,15 +137,19 @@ void Simulation<Real, Exec, HasSQ>::check_member_guard() {
   if (!scene_.numerics.guard) return;
   BatchMembers& b = batch_;
   const NumericsSpec& nm = scene_.numerics;
+  const bool pair = report_.max_overlap_ratio > nm.guard_max_overlap;
+  const bool wall = report_.max_wall_overlap_ratio > nm.guard_max_overlap;
+  // A reference speed never falls with time (kernels/engine/reports.hpp), so the members' lowest
+  // limit at an earlier step bounds this step's: the limits are computed again only past it.
+  if (report_.nonfinite == 0 && report_.max_speed <= b.lowest_limit && !pair && !wall) return;
   std::vector<double> limit(std::size_t(b.count));
   double lowest = 1e300;
   for (int m = 0; m < b.count; ++m) {
     limit[m] = nm.guard_speed_factor * guard_reference_speed(b.scenes[m], time_);
     if (!b.stopped[m] && limit[m] > 0) lowest = std::min(lowest, limit[m]);
   }
+  b.lowest_limit = lowest;
   const bool moving = report_.nonfinite > 0 || report_.max_speed > lowest;
-  const bool pair = report_.max_overlap_ratio > nm.guard_max_overlap;
-  const bool wall = report_.max_wall_overlap_ratio > nm.guard_max_overlap;
   if (!moving && !pair && !wall) return;
   const int S = b.species_per_member;
   const int n = int(p_.size);

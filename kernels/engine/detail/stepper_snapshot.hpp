@@ -160,7 +160,7 @@ void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
   // The lists exactly as they were: from the build positions, in the stored order.
   const int ni = int(n);
   if (batch_.enabled()) {
-    Kokkos::deep_copy(member_due_, 0);
+    Kokkos::deep_copy(Exec(), member_due_, 0);
     bin_member_particles(search_.x_build, ni, detail::BatchMemberOf<Real, Exec>{p_.species, dev_.species, member_gone_, batch_.materials_per_member}, batch_.count,
                          search_.cell_size, search_.grid);
     rebuild_all_ = false;
