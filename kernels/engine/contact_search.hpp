@@ -75,21 +75,26 @@ struct ContactSearch {
   // evaluated entry by entry (stepper_forces.hpp) and do. A spheres-only run's half list takes
   // its owners by cell (neighbor_list.hpp: half the candidates; a sphere spring is antisymmetric);
   // with superquadrics every list takes them by id (their pair state has a frame).
+  // keep, kept: rows copied from the previous lists (neighbor_list.hpp, KeptRows).
+  template <class Keep = NoKeptRows>
   void build_lists(const PositionView& x, const IdView& id, const Kokkos::View<int*, mem>& species,
-                   const Kokkos::View<SpeciesParams<Real>*, mem>& sp, int n, bool half) {
+                   const Kokkos::View<SpeciesParams<Real>*, mem>& sp, int n, bool half, const Keep& keep = {},
+                   const KeptRows<kTypes, Exec>& kept = {}) {
     const RadiusOf<Real, Exec> radius_of{species, sp};
     if constexpr (HasSQ) {
-      build_typed_neighbor_lists<3>(x, id, n, radius_of, PairTypeOf<Real, Exec>{species, sp}, skin, domain, grid, half, lists, 0b110u);
+      build_typed_neighbor_lists<3>(x, id, n, radius_of, PairTypeOf<Real, Exec>{species, sp}, skin, domain, grid, half, lists, 0b110u, false,
+                                    keep, kept);
     } else {
-      build_neighbor_list(x, id, n, radius_of, skin, domain, grid, half, lists[0], false, kSphereListsByCell);
+      build_neighbor_list(x, id, n, radius_of, skin, domain, grid, half, lists[0], false, kSphereListsByCell, keep, kept);
     }
   }
 
   // A rebuild: the particles (already binned into grid, and reordered with old_ids the ids in the
   // previous order) get new lists, and each list's state is carried from the previous lists by
   // persistent ids. Counts touching pairs carried and lost.
+  template <class Keep = NoKeptRows>
   void rebuild(const ParticleStore<Real, Exec>& p, const IdView& old_ids, const Kokkos::View<SpeciesParams<Real>*, mem>& sp, bool half,
-               std::int64_t next_id, StepReport& report) {
+               std::int64_t next_id, StepReport& report, const Keep& keep = {}, const KeptRows<kTypes, Exec>& kept = {}) {
     const int n = int(p.size);
     index_rows_by_id<Exec>(old_ids, prev_n, next_id, row_of_id);
     // The superquadric list's previous build is kept for its rows and partners (the history
@@ -105,7 +110,7 @@ struct ContactSearch {
       gather_live_entries(lists[t], spring[t], 3, live[t]);
       before += live[t].count;
     }
-    build_lists(p.x, p.id, p.species, sp, n, half);
+    build_lists(p.x, p.id, p.species, sp, n, half, keep, kept);
     for (int t = 0; t < kSpringLists; ++t)
       after += carry_live_entries(live[t], old_ids, row_of_id, lists[t], p.id, spring[t], kSphereListsByCell && lists[t].half);
     carry_history(old_ids, p.id, before, after);

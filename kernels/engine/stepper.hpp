@@ -127,6 +127,7 @@ class Simulation {
   void rebuild_members();
   void check_member_guard();
   void hold_build_positions(int n);
+  void keep_previous_lists(int n, int kept);
   void restore_held_positions(int n);
   void upload_member_omega();
 
@@ -171,6 +172,9 @@ class Simulation {
   Kokkos::View<int*, mem> member_due_, member_gone_;
   Kokkos::View<Real*, mem> member_omega_;
   PositionView x_hold_;
+  // A rebuild's rows of the members that keep their lists (stepper_members.hpp).
+  Kokkos::View<int*, mem> kept_perm_, kept_now_, kept_off_[kTypes], kept_nb_[kTypes];
+  KeptRows<kTypes, Exec> kept_rows_;
   bool rebuild_all_ = true;  // the next rebuild is every member's (set-up, restore, a full pool)
 };
 

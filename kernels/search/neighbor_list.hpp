@@ -102,15 +102,31 @@ struct ListViews {
 };
 }  // namespace detail
 
+// Rows a build copies from the previous lists instead of searching (a batch's members that need
+// no rebuild, kernels/engine/members.hpp): keep(i) says whether row i does; its previous row is
+// prev_row(i) and a previous partner row r is now row now_row(r). The copy is what the search
+// would find: the same particles at the same build positions, in the same order.
+template <int NT, class Exec>
+struct KeptRows {
+  using mem = typename Exec::memory_space;
+  Kokkos::View<const int*, mem> prev_row, now_row;
+  Kokkos::View<const int*, mem> prev_offsets[NT], prev_neighbors[NT];
+};
+struct NoKeptRows {
+  KOKKOS_INLINE_FUNCTION bool operator()(int) const { return false; }
+};
+
 // Builds NT typed lists: list type_of(i, j) receives the pair. radius_of(i) gives the bounding
 // radius of particle i, id(i) its persistent id. Storage is kept between builds (it grows by a
 // quarter when it must), so a rebuild allocates nothing in the steady state. Only the lists whose
 // bit is set in owner_lists get the owner of each entry (pair-parallel kernels need it; row
 // kernels do not, and it costs 4 B an entry). by_cell: a half list's owners by cell (above).
-template <int NT, class Real, class Exec, class XView, class IdView, class RadiusFn, class TypeFn>
+// keep, kept: rows copied from the previous lists (KeptRows; NoKeptRows: none).
+template <int NT, class Real, class Exec, class XView, class IdView, class RadiusFn, class TypeFn, class Keep = NoKeptRows>
 void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const RadiusFn& radius_of, const TypeFn& type_of,
                                 Real skin, const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half,
-                                NeighborList<Exec>* lists, unsigned owner_lists = ~0u, bool by_cell = false) {
+                                NeighborList<Exec>* lists, unsigned owner_lists = ~0u, bool by_cell = false, const Keep& keep = {},
+                                const KeptRows<NT, Exec>& kept = {}) {
   using mem = typename Exec::memory_space;
   detail::ListViews<NT, Exec> off, nb, own;
   for (int t = 0; t < NT; ++t) {
@@ -127,6 +143,11 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
   const PairStencil<Real, Exec, XView, IdView, RadiusFn> stencil{x, id, radius_of, skin, dom, grid, half, by_cell};
   Kokkos::parallel_for(
       "tumbler::nl_count", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
+        if (keep(i)) {
+          const int r = kept.prev_row(i);
+          for (int t = 0; t < NT; ++t) off.v[t](i) = kept.prev_offsets[t](r + 1) - kept.prev_offsets[t](r);
+          return;
+        }
         int count[NT];
         for (int t = 0; t < NT; ++t) count[t] = 0;
         auto counter = [&](int j) { count[type_of(i, j)] += 1; };
@@ -162,6 +183,16 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
       "tumbler::nl_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
         int slot[NT];
         for (int t = 0; t < NT; ++t) slot[t] = off.v[t](i);
+        if (keep(i)) {
+          const int r = kept.prev_row(i);
+          for (int t = 0; t < NT; ++t)
+            for (int e = kept.prev_offsets[t](r); e < kept.prev_offsets[t](r + 1); ++e) {
+              nb.v[t](slot[t]) = kept.now_row(kept.prev_neighbors[t](e));
+              if (own.v[t].data() != nullptr) own.v[t](slot[t]) = i;
+              slot[t] += 1;
+            }
+          return;
+        }
         auto filler = [&](int j) {
           const int t = type_of(i, j);
           nb.v[t](slot[t]) = j;
@@ -173,11 +204,11 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
 }
 
 // One untyped list.
-template <class Real, class Exec, class XView, class IdView, class RadiusFn>
+template <class Real, class Exec, class XView, class IdView, class RadiusFn, class Keep = NoKeptRows>
 void build_neighbor_list(const XView& x, const IdView& id, int n, const RadiusFn& radius_of, Real skin,
                          const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half, NeighborList<Exec>& list,
-                         bool with_owner = true, bool by_cell = false) {
-  build_typed_neighbor_lists<1>(x, id, n, radius_of, SingleListType{}, skin, dom, grid, half, &list, with_owner ? 1u : 0u, by_cell);
+                         bool with_owner = true, bool by_cell = false, const Keep& keep = {}, const KeptRows<1, Exec>& kept = {}) {
+  build_typed_neighbor_lists<1>(x, id, n, radius_of, SingleListType{}, skin, dom, grid, half, &list, with_owner ? 1u : 0u, by_cell, keep, kept);
 }
 
 }  // namespace tumbler

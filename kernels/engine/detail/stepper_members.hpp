@@ -25,6 +25,15 @@ struct BatchMemberOf {
     return gone(m) ? -1 : m;
   }
 };
+// Whether a batch particle's member keeps its lists at this rebuild (not in the rebuild mask).
+template <class Real, class Exec>
+struct BatchKeeps {
+  Kokkos::View<const int*, typename Exec::memory_space> species;
+  Kokkos::View<const SpeciesParams<Real>*, typename Exec::memory_space> sp;
+  Kokkos::View<const int*, typename Exec::memory_space> rebuilt;
+  int materials_per_member;
+  KOKKOS_INLINE_FUNCTION bool operator()(int i) const { return !rebuilt(sp(species(i)).material / materials_per_member); }
+};
 }  // namespace detail
 
 // Each member's insertion as it runs alone: its given particles and first batch at set-up, then a
@@ -74,6 +83,40 @@ void Simulation<Real, Exec, HasSQ>::insert_member_batches(bool first) {
   for (const auto& pl : b.plans) { report_.inserted += pl.inserted; report_.short_batches += pl.short_batches; }
 }
 
+// The rows of the members that keep their lists: the previous lists (copied: the spring lists
+// are rebuilt in place) and where each row goes in the new order (grid.sorted, before the
+// reorder resets it).
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::keep_previous_lists(int n, int kept) {
+  const auto rows = [](Kokkos::View<int*, mem>& v, std::size_t k, const char* label) {
+    if (v.extent(0) < k) v = Kokkos::View<int*, mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)), k + k / 4 + 16);
+  };
+  rows(kept_perm_, std::size_t(kept), "kept_prev_row");
+  rows(kept_now_, std::size_t(n), "kept_now_row");
+  auto perm = kept_perm_; auto now = kept_now_; auto sorted = search_.grid.sorted;
+  Kokkos::parallel_for("tumbler::kept_rows_clear", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int r) { now(r) = -1; });
+  Kokkos::parallel_for("tumbler::kept_rows", Kokkos::RangePolicy<Exec>(0, kept), KOKKOS_LAMBDA(int k) {
+    perm(k) = sorted(k);
+    now(sorted(k)) = k;
+  });
+  kept_rows_.prev_row = kept_perm_;
+  kept_rows_.now_row = kept_now_;
+  for (int t = 0; t < kTypes; ++t) {
+    const NeighborList<Exec>& l = search_.lists[t];
+    const int rows_prev = l.n, pairs = l.pairs;
+    rows(kept_off_[t], std::size_t(rows_prev + 1), "kept_prev_offsets");
+    rows(kept_nb_[t], std::size_t(std::max(pairs, 1)), "kept_prev_neighbors");
+    auto po = kept_off_[t]; auto pn = kept_nb_[t]; auto lo = l.offsets; auto ln = l.neighbors;
+    if (rows_prev > 0)
+      Kokkos::parallel_for("tumbler::kept_offsets", Kokkos::RangePolicy<Exec>(0, rows_prev + 1), KOKKOS_LAMBDA(int r) { po(r) = lo(r); });
+    else
+      Kokkos::parallel_for("tumbler::kept_offsets", Kokkos::RangePolicy<Exec>(0, 1), KOKKOS_LAMBDA(int r) { po(r) = 0; });
+    Kokkos::parallel_for("tumbler::kept_neighbors", Kokkos::RangePolicy<Exec>(0, pairs), KOKKOS_LAMBDA(int e) { pn(e) = ln(e); });
+    kept_rows_.prev_offsets[t] = kept_off_[t];
+    kept_rows_.prev_neighbors[t] = kept_nb_[t];
+  }
+}
+
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::hold_build_positions(int n) {
   detail::ensure_rows(x_hold_, p_.capacity, "x_hold");
@@ -116,12 +159,18 @@ void Simulation<Real, Exec, HasSQ>::rebuild_members() {
   if (keep_old) hold_build_positions(n);
   const detail::BatchMemberOf<Real, Exec> member_of{p_.species, dev_.species, member_gone_, b.materials_per_member};
   const int kept = bin_member_particles(p_.x, n, member_of, b.count, search_.cell_size, search_.grid);
+  if (keep_old) keep_previous_lists(n, kept);
   const typename ParticleStore<Real, Exec>::IdView old_ids =
       reorder_.apply(p_, wall_history_, search_.grid, kept, search_.x_build, keep_old ? &x_hold_ : nullptr);
   p_.size = std::size_t(kept);
   // old_ids still holds the leaving particles' rows: their entries are found by no one.
-  search_.rebuild(p_, old_ids, dev_.species, !acc_.wants_full_list(), next_id_, report_);
-  if (keep_old) restore_held_positions(kept);
+  if (keep_old) {
+    const detail::BatchKeeps<Real, Exec> keeps{p_.species, dev_.species, member_due_, b.materials_per_member};
+    search_.rebuild(p_, old_ids, dev_.species, !acc_.wants_full_list(), next_id_, report_, keeps, kept_rows_);
+    restore_held_positions(kept);
+  } else {
+    search_.rebuild(p_, old_ids, dev_.species, !acc_.wants_full_list(), next_id_, report_);
+  }
   Kokkos::deep_copy(Exec(), member_due_, 0);
   std::fill(b.due.begin(), b.due.end(), 0);
   rebuild_all_ = false;
