@@ -19,7 +19,7 @@ namespace tumbler::app {
 namespace {
 // An ensemble's members: how they were made and each one's values. Returns the first member's scene.
 Scene list_members(const io::Ensemble& e, const std::string& path) {
-  fmt::print("ensemble {}: {} members ({} parameter set(s) x {} seed(s), mode {}), each run as its own scene\n", path, e.members.size(),
+  fmt::print("ensemble {}: {} members ({} parameter set(s) x {} seed(s), mode {}), each a scene of its own\n", path, e.members.size(),
              e.sets, e.replicas, e.mode);
   const std::size_t shown = std::min<std::size_t>(e.members.size(), 40);
   for (std::size_t k = 0; k < shown; ++k) fmt::print("  {}  {}\n", e.members[k].name(), e.members[k].describe());
