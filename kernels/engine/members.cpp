@@ -41,7 +41,6 @@ void check_batch_members(const std::vector<Scene>& members, const std::vector<do
   const Scene& a = members[0];
   for (std::size_t m = 0; m < members.size(); ++m) {
     const Scene& b = members[m];
-    if (!b.meshes.empty()) differs(b, m, "mesh walls are not batched");
     if (!b.numerics.sort_particles) differs(b, m, "[numerics].sort_particles = false is not batched");
     if (m == 0) continue;
     if (b.simulation.dt != a.simulation.dt) differs(b, m, "its time step differs");
@@ -65,6 +64,15 @@ void check_batch_members(const std::vector<Scene>& members, const std::vector<do
       if (!same(pa.point, pb.point) || !same(pa.normal, pb.normal) || pa.material != pb.material || pa.finite != pb.finite ||
           !same(pa.u_axis, pb.u_axis) || pa.half_length_u != pb.half_length_u || pa.half_length_v != pb.half_length_v)
         differs(b, m, "plane '" + pb.name + "' differs");
+    }
+    if (b.meshes.size() != a.meshes.size()) differs(b, m, "its mesh walls differ");
+    for (std::size_t k = 0; k < a.meshes.size(); ++k) {
+      const MeshSpec &ma = a.meshes[k], &mb = b.meshes[k];
+      if (ma.path != mb.path || ma.material != mb.material || ma.scale != mb.scale || !same(ma.offset, mb.offset) ||
+          !same(ma.rotation_axis, mb.rotation_axis) || ma.rotation_angle != mb.rotation_angle || ma.motion != mb.motion ||
+          !same(ma.axis, mb.axis) || !same(ma.point, mb.point) || ma.angular_velocity != mb.angular_velocity ||
+          !same(ma.velocity, mb.velocity) || ma.start_time != mb.start_time || ma.vertices != mb.vertices || ma.triangles != mb.triangles)
+        differs(b, m, "mesh '" + mb.name + "' differs");
     }
     const NumericsSpec &na = a.numerics, &nb = b.numerics;
     if (na.skin != nb.skin || na.accumulation != nb.accumulation || na.damping != nb.damping || na.newton_tolerance != nb.newton_tolerance ||

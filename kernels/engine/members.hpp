@@ -17,7 +17,8 @@
 // So on Serial a member's trajectory is bit for bit the one it has alone
 // (tests/kernels/test_batch.cpp). Members must agree on what the kernels share: the time step,
 // gravity, precision, the neighbour skin and cell size (from the largest and smallest particle),
-// the drum's and planes' geometry and the numerics; meshes and periodic boxes are not batched.
+// the drum's, planes' and meshes' geometry and motion, and the numerics (mesh walls are shared, each
+// member touching them with its own materials); periodic boxes are not batched.
 #pragma once
 
 #include <cstdint>

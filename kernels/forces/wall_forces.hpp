@@ -210,12 +210,12 @@ struct WallForces {
         if (tw.overlap > Real(0)) {
           Vec3<Real> fresh{};
           r_eff = tw_reff;
-          add(p, tw, r_eff, mw.material, vw, mesh_w, fresh);
+          add(p, tw, r_eff, mw.material + material_offset(p.s), vw, mesh_w, fresh);
         }
       }
     }
     r_eff = best_reff;
-    apply(p, best, r_eff, mesh_slot0 + m, mw.material, best_v, mesh_w);
+    apply(p, best, r_eff, mesh_slot0 + m, mw.material + material_offset(p.s), best_v, mesh_w);
   }
 };
 

@@ -3,11 +3,13 @@
 // and each member's trajectory is bit for bit the one it has alone. On Serial with the default
 // half list; on OpenMP with the full list, whose sums have a fixed order (the default half list
 // on threads adds in whatever order the threads come, alone or not). The members rebuild at
-// steps of their own (the batch rebuilds more often than any member alone), a member that the
-// guard stops leaves while the others go on, and members a batch cannot share are refused.
+// steps of their own (the batch rebuilds more often than any member alone), a turning mesh wall
+// is shared with each member's own materials, a member that the guard stops leaves while the
+// others go on, and members a batch cannot share are refused.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <string>
@@ -46,6 +48,24 @@ Scene drum_member(std::int64_t count, double friction, double period, double you
   s.insertion.batch_size = 50;
   s.insertion.every_steps = 700;
   return s;
+}
+
+// A paddle of two triangles in the plane x = 0, from near the mantle at the bottom (z = -19.5 mm)
+// up to z = -6 mm, turning about the drum's axis at 2π rad/s from t = 0.01 s (the same for every
+// member): a mesh wall with a motion, which the pour (on its +x side) rests against.
+MeshSpec paddle() {
+  MeshSpec ms;
+  ms.name = "paddle";
+  ms.file = ms.path = "<paddle>";
+  ms.material = "glass";
+  ms.vertices = {{0.0, -0.008, -0.0195}, {0.0, 0.008, -0.0195}, {0.0, 0.008, -0.006}, {0.0, -0.008, -0.006}};
+  ms.triangles = {{0, 1, 2}, {0, 2, 3}};
+  ms.motion = MeshSpec::Motion::Rotation;
+  ms.axis = {0, 1, 0};
+  ms.point = {0, 0, 0};
+  ms.angular_velocity = 2 * 3.14159265358979;
+  ms.start_time = 0.01;
+  return ms;
 }
 
 template <class Sim>
@@ -131,6 +151,31 @@ TYPED_TEST(BatchTest, EachSphereMemberIsBitForBitItsRunAlone) {
   EXPECT_EQ(batch.report().inserted, 160 + 40 + 120 + 30 + 200 + 50);
 }
 
+TYPED_TEST(BatchTest, MembersShareATurningMeshWallAndStayBitForBitThemselves) {
+  using Exec = typename TypeParam::execution_space;
+  using Sim = Simulation<double, Exec, false>;
+  std::vector<Scene> members{drum_member(150, 0.3, 1.0), drum_member(110, 0.7, 0.6, 2e7)};
+  for (Scene& s : members) {
+    s.meshes.push_back(paddle());
+    s.insertion.region.lo[0] = 0.0025;  // the pour clear of the paddle, on its +x side
+  }
+  const Accumulation acc = bitwise_accumulation<Exec>();
+  constexpr int kSteps = 4000;
+  Sim batch(members);
+  batch.set_accumulation(acc);
+  batch.setup();
+  batch.advance(kSteps);
+  const HostParticles hb = batch.host_particles();
+  for (int m = 0; m < 2; ++m) expect_member_equals_alone(batch, hb, m, run_alone<Sim>(members[m], kSteps, acc));
+  // Both members lean on the paddle: particles left of the drum's bottom centre line are held
+  // back by it (it has turned 0.19 rad by the end).
+  int touching[2] = {0, 0};
+  for (std::size_t i = 0; i < hb.n; ++i)
+    if (std::fabs(hb.x(i, 0)) < 1.6e-3 && hb.x(i, 2) < -0.006) touching[hb.species(i) / batch.members().species_per_member] += 1;
+  EXPECT_GT(touching[0], 3);
+  EXPECT_GT(touching[1], 3);
+}
+
 TYPED_TEST(BatchTest, EachEllipsoidMemberIsBitForBitItsRunAlone) {
   using Exec = typename TypeParam::execution_space;
   using Sim = Simulation<double, Exec, true>;
@@ -196,6 +241,9 @@ TEST(Batch, MembersThatCannotShareABatchAreRefusedWithTheReason) {
   b = a;
   b.drum.radius = 0.03;
   refused({a, b}, "drum");
+  b = a;
+  b.meshes.push_back(paddle());
+  refused({a, b}, "mesh walls differ");
 }
 
 }  // namespace
