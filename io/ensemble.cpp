@@ -3,6 +3,8 @@
 #include "io/ensemble.hpp"
 
 #include <fmt/format.h>
+
+#include <filesystem>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -190,6 +192,24 @@ struct Varied {
   std::vector<double> values;  // zip/cross: the list; latin_hypercube: [lo, hi]
   bool integer = false;
 };
+
+// A member's scene.toml lives in its own folder: the files the scene names relative to itself
+// (mesh walls, the initial state) are written as absolute paths, so that the member runs from there.
+void absolute_file_paths(toml::table& t, const std::string& source_name) {
+  const std::filesystem::path folder = std::filesystem::absolute(std::filesystem::path(source_name)).parent_path();
+  const auto fix = [&](toml::table* tab) {
+    if (!tab) return;
+    toml::node* f = tab->get("file");
+    if (!f || !f->is_string()) return;
+    const std::string file = f->as_string()->get();
+    if (file.empty() || file[0] == '/') return;
+    tab->insert_or_assign("file", (folder / file).lexically_normal().string());
+  };
+  if (toml::table* wall = t["wall"].as_table())
+    if (toml::array* meshes = wall->get("mesh") ? wall->get("mesh")->as_array() : nullptr)
+      for (auto& m : *meshes) fix(m.as_table());
+  fix(t["initial_state"].as_table());
+}
 
 std::vector<double> numbers(const toml::node& n, const std::string& where, bool integer) {
   const toml::array* a = n.as_array();
@@ -380,6 +400,7 @@ Ensemble expand_ensemble(const std::string& text, const std::string& source_name
         assign(tg, sets[s][d], vary[d].integer);
         m.parameters.push_back({vary[d].key, sets[s][d]});
       }
+      absolute_file_paths(t, source_name);
       if (!t.contains("simulation")) t.insert("simulation", toml::table{});
       t["simulation"].as_table()->insert_or_assign("seed", m.seed);
       std::ostringstream os;

@@ -236,6 +236,27 @@ TEST(EnsembleRun, MembersAsOneBatchGiveTheirOwnResults) {
   EXPECT_NE(single.out.find("not an ensemble"), std::string::npos) << single.out;
 }
 
+// A scene's files (here a mesh wall's STL) are named relative to the scene; each member's
+// scene.toml, in its own folder, names them so that it runs there, alone and in a batch.
+TEST(EnsembleRun, AMemberFindsTheFilesItsSceneNames) {
+  const fs::path dir = tumbler::test::fresh_dir("ensemble", "files");
+  std::ofstream(dir / "plate.stl") << "solid plate\n facet normal 0 0 1\n  outer loop\n   vertex -0.005 -0.005 -0.019\n"
+                                      "   vertex 0.005 -0.005 -0.019\n   vertex 0 0.005 -0.019\n  endloop\n endfacet\nendsolid plate\n";
+  std::string text(kEnsemble);
+  text.insert(text.find("[insertion]"), "[[wall.mesh]]\nname = \"plate\"\nfile = \"plate.stl\"\nmaterial = \"glass\"\n\n");
+  const fs::path scene = write_scene(dir, text);
+  for (const char* how : {"", " --batch"}) {
+    const fs::path out = dir / (std::string("out") + (how[0] ? "_batch" : ""));
+    const Result r = run("run " + scene.string() + " --out " + out.string() + " --backend serial --quiet" + how);
+    ASSERT_EQ(r.rc, 0) << how << "\n" << r.out;
+  }
+  const fs::path member = dir / "out" / "member_001" / "scene.toml";
+  const Result alone = run("run " + member.string() + " --out " + (dir / "alone").string() + " --backend serial --quiet");
+  ASSERT_EQ(alone.rc, 0) << alone.out;
+  EXPECT_EQ(positions(dir / "alone" / "checkpoint.h5"), positions(dir / "out" / "member_001" / "checkpoint.h5"));
+  EXPECT_EQ(positions(dir / "out_batch" / "member_001" / "checkpoint.h5"), positions(dir / "out" / "member_001" / "checkpoint.h5"));
+}
+
 // A member that blows up (Young's modulus 1e5 times the time step's limit) is stopped by the
 // guard alone: the ensemble names it with its values, the other member finishes, exit code 3;
 // the same one after another, two at a time and as one batch.
