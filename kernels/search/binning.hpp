@@ -38,6 +38,8 @@ struct CellGrid {
   Kokkos::View<int*, mem> sorted;      // (N) particle indices grouped by cell
   Kokkos::View<int*, mem> scratch;     // (N) scratch for callers that reorder particles
   Kokkos::View<MemberGrid<Real>*, mem> members;  // a batch's member grids (bin_member_particles), else empty
+  Kokkos::View<Real* [6], mem> member_boxes;     // bin_member_particles' scratch: each member's box
+  Kokkos::View<int*, mem> member_counts;         // ... and particle count
   int ncells() const { return dims[0] * dims[1] * dims[2]; }
 
   KOKKOS_INLINE_FUNCTION int coord(int d, Real xd) const {
@@ -151,6 +153,30 @@ detail::MinMax3<Real> bounding_box(const XView& x, int n) {
   return box;
 }
 
+namespace detail {
+// One open direction of a grid: from the particles' lo to hi (none: lo = hi = 0), half a cell
+// of margin each side, cells of cell_size.
+template <class Real>
+void fit_open_direction(Real lo, Real hi, Real cell_size, Real& origin, Real& cell, int& dims) {
+  origin = lo - Real(0.5) * cell_size;
+  const Real extent = hi - lo + cell_size;
+  dims = int(kmath::ceil(extent / cell_size));
+  if (dims < 1) dims = 1;
+  cell = cell_size;
+}
+// Coarsens the open directions (the longest first) until the grid holds at most max_cells.
+template <class Real>
+void coarsen_to_cap(int dims[3], Real cell[3], const bool periodic[3], long max_cells) {
+  while (long(dims[0]) * dims[1] * dims[2] > max_cells) {
+    int d = 0;
+    for (int k = 1; k < 3; ++k) if (!periodic[k] && dims[k] > dims[d]) d = k;
+    if (periodic[d] || dims[d] <= 1) break;
+    dims[d] = (dims[d] + 1) / 2;
+    cell[d] *= Real(2);
+  }
+}
+}  // namespace detail
+
 // Bins n particles. Open directions span the particles' bounding box; periodic directions span
 // the domain with at least 3 cells (so the 27-cell stencil never visits a cell twice).
 // max_cells caps the grid (a particle far away must not make it huge): cells grow instead.
@@ -168,22 +194,10 @@ void bin_particles(const XView& x, int n, Real cell_size, const Domain<Real>& do
       g.dims[d] = m < 3 ? 3 : m;
       g.cell[d] = L / Real(g.dims[d]);
     } else {
-      const Real lo = n > 0 ? box.lo[d] : Real(0), hi = n > 0 ? box.hi[d] : Real(0);
-      g.origin[d] = lo - Real(0.5) * cell_size;
-      const Real extent = hi - lo + cell_size;
-      g.dims[d] = int(kmath::ceil(extent / cell_size));
-      if (g.dims[d] < 1) g.dims[d] = 1;
-      g.cell[d] = cell_size;
+      detail::fit_open_direction(n > 0 ? box.lo[d] : Real(0), n > 0 ? box.hi[d] : Real(0), cell_size, g.origin[d], g.cell[d], g.dims[d]);
     }
   }
-  // Coarsen open directions until the grid fits the cap.
-  while (long(g.dims[0]) * g.dims[1] * g.dims[2] > max_cells) {
-    int d = 0;
-    for (int k = 1; k < 3; ++k) if (!g.periodic[k] && g.dims[k] > g.dims[d]) d = k;
-    if (g.periodic[d] || g.dims[d] <= 1) break;
-    g.dims[d] = (g.dims[d] + 1) / 2;
-    g.cell[d] *= Real(2);
-  }
+  detail::coarsen_to_cap(g.dims, g.cell, g.periodic, max_cells);
   detail::sort_into_cells(g, n, detail::GridCellOf<Real, Exec, XView>{g, x});
 }
 
@@ -237,8 +251,12 @@ template <class Real, class Exec, class XView, class MemberOf>
 int bin_member_particles(const XView& x, int n, const MemberOf& member_of, int members, Real cell_size, CellGrid<Real, Exec>& g) {
   using mem = typename Exec::memory_space;
   const auto raw = [](const char* label) { return Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)); };
-  Kokkos::View<Real* [6], mem> box(raw("member_boxes"), members);
-  Kokkos::View<int*, mem> count(raw("member_counts"), members);
+  if (int(g.member_boxes.extent(0)) < members) {
+    g.member_boxes = Kokkos::View<Real* [6], mem>(raw("member_boxes"), members);
+    g.member_counts = Kokkos::View<int*, mem>(raw("member_counts"), members);
+  }
+  auto box = g.member_boxes;
+  auto count = g.member_counts;
   Kokkos::parallel_for("tumbler::member_boxes_init", Kokkos::RangePolicy<Exec>(0, members), KOKKOS_LAMBDA(int m) {
     for (int d = 0; d < 3; ++d) { box(m, d) = Kokkos::reduction_identity<Real>::min(); box(m, 3 + d) = Kokkos::reduction_identity<Real>::max(); }
     count(m) = 0;
@@ -281,22 +299,10 @@ int bin_member_particles(const XView& x, int n, const MemberOf& member_of, int m
     const int nm = hcount(m);
     kept += nm;
     MemberGrid<Real> mg;
-    for (int d = 0; d < 3; ++d) {
-      const Real lo = nm > 0 ? hbox(m, d) : Real(0), hi = nm > 0 ? hbox(m, 3 + d) : Real(0);
-      mg.origin[d] = lo - Real(0.5) * cell_size;
-      const Real extent = hi - lo + cell_size;
-      mg.dims[d] = int(kmath::ceil(extent / cell_size));
-      if (mg.dims[d] < 1) mg.dims[d] = 1;
-      mg.cell[d] = cell_size;
-    }
-    const long max_cells = 8L * (nm > 0 ? nm : 1) + 27;
-    while (long(mg.dims[0]) * mg.dims[1] * mg.dims[2] > max_cells) {
-      int d = 0;
-      for (int k = 1; k < 3; ++k) if (mg.dims[k] > mg.dims[d]) d = k;
-      if (mg.dims[d] <= 1) break;
-      mg.dims[d] = (mg.dims[d] + 1) / 2;
-      mg.cell[d] *= Real(2);
-    }
+    for (int d = 0; d < 3; ++d)
+      detail::fit_open_direction(nm > 0 ? hbox(m, d) : Real(0), nm > 0 ? hbox(m, 3 + d) : Real(0), cell_size, mg.origin[d], mg.cell[d], mg.dims[d]);
+    const bool open[3] = {false, false, false};
+    detail::coarsen_to_cap(mg.dims, mg.cell, open, 8L * (nm > 0 ? nm : 1) + 27);
     mg.zbase = nz;
     nz += mg.dims[2] + 1;  // one empty layer before the next member
     nx = std::max(nx, mg.dims[0]);

@@ -64,6 +64,9 @@ replicas = 2
 "interaction_default.friction" = [0.1, 0.8]
 )";
 
+// kEnsemble's members' folders.
+const char* const kMembers[] = {"member_000", "member_001", "member_002", "member_003"};
+
 fs::path write_scene(const fs::path& dir, const std::string& text) {
   const fs::path p = dir / "sweep.toml";
   std::ofstream(p) << text;
@@ -111,7 +114,7 @@ TEST(EnsembleRun, EveryMemberRunsInItsOwnFolderAndAloneGivesTheSameBits) {
   std::ifstream csv(dir / "out" / "members.csv");
   const std::string text((std::istreambuf_iterator<char>(csv)), {});
   EXPECT_EQ(text, "member,set,replica,seed,interaction_default.friction\n0,0,0,3,0.1\n1,0,1,4,0.1\n2,1,0,3,0.8\n3,1,1,4,0.8\n");
-  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+  for (const char* m : kMembers) {
     EXPECT_TRUE(fs::exists(dir / "out" / m / "trajectory.h5")) << m;
     EXPECT_NEAR(end_time(dir / "out" / m / "checkpoint.h5"), 0.03, 1e-12) << m;
   }
@@ -160,7 +163,7 @@ TEST(EnsembleRun, AStoppedEnsembleResumesFromItsFolderToTheUninterruptedResult) 
     const Result resumed = run("run " + scene.string() + " --resume " + (dir / "x").string() + " --backend serial --quiet");
     ASSERT_EQ(resumed.rc, 0) << resumed.out;
   }
-  for (const char* m : {"member_000", "member_001", "member_002", "member_003"})
+  for (const char* m : kMembers)
     EXPECT_EQ(positions(dir / "x" / m / "checkpoint.h5"), positions(dir / "ref" / m / "checkpoint.h5")) << m;
   // An ensemble resumes from its folder, not from one member's checkpoint.
   const Result one = run("run " + scene.string() + " --resume " + (dir / "x" / "member_000" / "checkpoint.h5").string() + " --quiet");
@@ -176,7 +179,7 @@ TEST(EnsembleRun, MembersRunTwoAtATimeGiveTheSameResults) {
   ASSERT_EQ(run("run " + scene.string() + " --out " + (dir / "seq").string() + " --backend serial --quiet").rc, 0);
   const Result par = run("run " + scene.string() + " --out " + (dir / "par").string() + " --jobs 2 --quiet");
   ASSERT_EQ(par.rc, 0) << par.out;
-  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+  for (const char* m : kMembers) {
     EXPECT_EQ(positions(dir / "par" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
     EXPECT_TRUE(fs::exists(dir / "par" / m / "console.txt")) << m;
   }
@@ -185,7 +188,7 @@ TEST(EnsembleRun, MembersRunTwoAtATimeGiveTheSameResults) {
   EXPECT_FALSE(fs::exists(dir / "x" / "member_002" / "checkpoint.h5")) << "a member started after the stop";
   const Result resumed = run("run " + scene.string() + " --resume " + (dir / "x").string() + " --jobs 2 --quiet");
   ASSERT_EQ(resumed.rc, 0) << resumed.out;
-  for (const char* m : {"member_000", "member_001", "member_002", "member_003"})
+  for (const char* m : kMembers)
     EXPECT_EQ(positions(dir / "x" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
 }
 
@@ -200,7 +203,7 @@ TEST(EnsembleRun, MembersAsOneBatchGiveTheirOwnResults) {
   const Result batch = run("run " + scene.string() + " --out " + (dir / "batch").string() + " --batch --backend serial --quiet");
   ASSERT_EQ(batch.rc, 0) << batch.out;
   EXPECT_NE(batch.out.find("4 members as one batch"), std::string::npos) << batch.out;
-  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+  for (const char* m : kMembers) {
     EXPECT_EQ(positions(dir / "batch" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
     EXPECT_TRUE(fs::exists(dir / "batch" / m / "trajectory.h5")) << m;
     EXPECT_TRUE(fs::exists(dir / "batch" / m / "run.log")) << m;
@@ -209,7 +212,7 @@ TEST(EnsembleRun, MembersAsOneBatchGiveTheirOwnResults) {
   EXPECT_EQ(stopped.rc, 130) << stopped.out;
   EXPECT_NE(stopped.out.find("--batch --resume " + (dir / "x").string()), std::string::npos) << stopped.out;
   double t_stop = -1;
-  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+  for (const char* m : kMembers) {
     const double t = end_time(dir / "x" / m / "checkpoint.h5");
     if (t_stop < 0) t_stop = t;
     EXPECT_EQ(t, t_stop) << m << ": every member stops at the same step";
@@ -217,11 +220,11 @@ TEST(EnsembleRun, MembersAsOneBatchGiveTheirOwnResults) {
   EXPECT_LT(t_stop, 0.03);
   const Result resumed = run("run " + scene.string() + " --resume " + (dir / "x").string() + " --batch --backend serial --quiet");
   ASSERT_EQ(resumed.rc, 0) << resumed.out;
-  for (const char* m : {"member_000", "member_001", "member_002", "member_003"})
+  for (const char* m : kMembers)
     EXPECT_EQ(positions(dir / "x" / m / "checkpoint.h5"), positions(dir / "seq" / m / "checkpoint.h5")) << m;
   const Result omp = run("run " + scene.string() + " --out " + (dir / "omp").string() + " --batch --backend openmp --quiet");
   ASSERT_EQ(omp.rc, 0) << omp.out;
-  for (const char* m : {"member_000", "member_001", "member_002", "member_003"}) {
+  for (const char* m : kMembers) {
     EXPECT_NEAR(end_time(dir / "omp" / m / "checkpoint.h5"), 0.03, 1e-12) << m;
     EXPECT_EQ(positions(dir / "omp" / m / "checkpoint.h5").size(), positions(dir / "seq" / m / "checkpoint.h5").size()) << m;
   }

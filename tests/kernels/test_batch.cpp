@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,16 @@ HostParticles run_alone(const Scene& s, int steps, Accumulation acc, std::int64_
   return sim.host_particles();
 }
 
+// The members as one batch, set up and stepped.
+template <class Sim>
+std::unique_ptr<Sim> run_batch(const std::vector<Scene>& members, int steps, Accumulation acc) {
+  auto batch = std::make_unique<Sim>(members);
+  batch->set_accumulation(acc);
+  batch->setup();
+  batch->advance(steps);
+  return batch;
+}
+
 // Member m's rows of the batch, with its own species and ids, by id.
 std::map<std::int64_t, int> rows_by_id(const HostParticles& h, const std::vector<int>& keep) {
   std::map<std::int64_t, int> r;
@@ -133,10 +144,8 @@ TYPED_TEST(BatchTest, EachSphereMemberIsBitForBitItsRunAlone) {
   const std::vector<Scene> members{drum_member(160, 0.3, 1.0), drum_member(120, 0.7, 0.5, 2e7), drum_member(200, 0.5, 2.0)};
   const Accumulation acc = bitwise_accumulation<Exec>();
   constexpr int kSteps = 4000;
-  Sim batch(members);
-  batch.set_accumulation(acc);
-  batch.setup();
-  batch.advance(kSteps);
+  const auto owned = run_batch<Sim>(members, kSteps, acc);
+  const Sim& batch = *owned;
   const HostParticles hb = batch.host_particles();
   std::int64_t most = 0;
   for (int m = 0; m < 3; ++m) {
@@ -161,10 +170,8 @@ TYPED_TEST(BatchTest, MembersShareATurningMeshWallAndStayBitForBitThemselves) {
   }
   const Accumulation acc = bitwise_accumulation<Exec>();
   constexpr int kSteps = 4000;
-  Sim batch(members);
-  batch.set_accumulation(acc);
-  batch.setup();
-  batch.advance(kSteps);
+  const auto owned = run_batch<Sim>(members, kSteps, acc);
+  const Sim& batch = *owned;
   const HostParticles hb = batch.host_particles();
   for (int m = 0; m < 2; ++m) expect_member_equals_alone(batch, hb, m, run_alone<Sim>(members[m], kSteps, acc));
   // Both members lean on the paddle: particles left of the drum's bottom centre line are held
@@ -182,10 +189,8 @@ TYPED_TEST(BatchTest, EachEllipsoidMemberIsBitForBitItsRunAlone) {
   const std::vector<Scene> members{drum_member(100, 0.3, 1.0, 1e7, true), drum_member(150, 0.6, 0.7, 1e7, true)};
   const Accumulation acc = bitwise_accumulation<Exec>();
   constexpr int kSteps = 5000;
-  Sim batch(members);
-  batch.set_accumulation(acc);
-  batch.setup();
-  batch.advance(kSteps);
+  const auto owned = run_batch<Sim>(members, kSteps, acc);
+  const Sim& batch = *owned;
   const HostParticles hb = batch.host_particles();
   for (int m = 0; m < 2; ++m) expect_member_equals_alone(batch, hb, m, run_alone<Sim>(members[m], kSteps, acc));
   EXPECT_GT(batch.report().contacts, 100);
@@ -201,10 +206,8 @@ TYPED_TEST(BatchTest, AnUnstableMemberStopsAloneAndTheOthersGoOn) {
   GuardReport alone_trip;
   run_alone<Sim>(members[1], kSteps, acc, nullptr, &alone_trip);
   ASSERT_NE(alone_trip.trip, GuardTrip::None) << "the soft member must be unstable alone";
-  Sim batch(members);
-  batch.set_accumulation(acc);
-  batch.setup();
-  batch.advance(kSteps);
+  const auto owned = run_batch<Sim>(members, kSteps, acc);
+  const Sim& batch = *owned;
   const BatchMembers& b = batch.members();
   EXPECT_EQ(b.stopped[0], 0);
   EXPECT_EQ(b.stopped[2], 0);

@@ -54,7 +54,7 @@ void Simulation<Real, Exec, HasSQ>::insert_member_batches(bool first) {
     auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.species);
     for (std::size_t i = 0; i < p_.size; ++i) {
       const int s = hs(i);
-      existing[std::size_t(s / S)].push_back({double(hx(i, 0)), double(hx(i, 1)), double(hx(i, 2)), tables_.species[s].radius});
+      existing[std::size_t(b.member_of_species(s))].push_back({double(hx(i, 0)), double(hx(i, 1)), double(hx(i, 2)), tables_.species[s].radius});
     }
   }
   for (const int m : due) {
@@ -200,19 +200,18 @@ void Simulation<Real, Exec, HasSQ>::check_member_guard() {
   b.lowest_limit = lowest;
   const bool moving = report_.nonfinite > 0 || report_.max_speed > lowest;
   if (!moving && !pair && !wall) return;
-  const int S = b.species_per_member;
   const int n = int(p_.size);
   auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.species);
   auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.id);
   std::vector<GuardReport> found(std::size_t(b.count));
-  const auto local_id = [&](int i) { return hid(i) - b.id_base[std::size_t(hs(i) / S)]; };
+  const auto local_id = [&](int i) { return hid(i) - b.id_base[std::size_t(b.member_of_species(hs(i)))]; };
   if (moving) {
     auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.v);
     auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.omega);
     std::vector<double> fastest(std::size_t(b.count), 0.0);
     std::vector<int> worst(std::size_t(b.count), -1), nonfinite(std::size_t(b.count), 0);
     for (int i = 0; i < n; ++i) {
-      const int m = hs(i) / S;
+      const int m = b.member_of_species(hs(i));
       if (b.stopped[m]) continue;
       double v2 = 0, all = 0;
       for (int d = 0; d < 3; ++d) { v2 += double(hv(i, d)) * double(hv(i, d)); all += double(hv(i, d)) + double(hw(i, d)); }
@@ -231,7 +230,7 @@ void Simulation<Real, Exec, HasSQ>::check_member_guard() {
   }
   const auto blame = [&](int worst, GuardTrip trip) {
     if (worst < 0 || worst >= n) return;
-    const int m = hs(worst) / S;
+    const int m = b.member_of_species(hs(worst));
     if (b.stopped[m] || found[m].trip != GuardTrip::None) return;
     found[m].trip = trip;
     found[m].particle_ids.push_back(local_id(worst));
@@ -259,7 +258,7 @@ HostParticles Simulation<Real, Exec, HasSQ>::member_particles(const HostParticle
   const std::int64_t base = batch_.id_base[std::size_t(m)];
   std::vector<std::size_t> rows;
   for (std::size_t i = 0; i < all.n; ++i)
-    if (all.species(i) / S == m) rows.push_back(i);
+    if (batch_.member_of_species(all.species(i)) == m) rows.push_back(i);
   HostParticles h;
   h.allocate(rows.size());
   for (std::size_t k = 0; k < rows.size(); ++k) {
@@ -276,7 +275,6 @@ template <class Real, class Exec, bool HasSQ>
 RunState Simulation<Real, Exec, HasSQ>::member_state(const RunState& all, int m) const {
   const BatchMembers& b = batch_;
   const std::size_t mm = std::size_t(m);
-  const int S = b.species_per_member;
   const std::int64_t base = b.id_base[mm], end = mm + 1 < b.id_base.size() ? b.id_base[mm + 1] : next_id_;
   RunState s;
   s.step = all.step;
@@ -290,7 +288,7 @@ RunState Simulation<Real, Exec, HasSQ>::member_state(const RunState& all, int m)
   s.precision = all.precision;
   s.particles = member_particles(all.particles, m);
   for (std::size_t i = 0; i < all.particles.n; ++i) {
-    if (all.particles.species(i) / S != m) continue;
+    if (b.member_of_species(all.particles.species(i)) != m) continue;
     for (int d = 0; d < 3; ++d) {
       s.build_positions.push_back(all.build_positions[3 * i + d]);
       s.forces.push_back(all.forces[3 * i + d]);
