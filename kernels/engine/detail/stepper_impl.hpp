@@ -13,6 +13,17 @@
 
 namespace tumbler {
 
+namespace detail {
+// The neighbour skin: the scene's, or a tenth of the smallest bounding diameter.
+template <class Real>
+Real neighbor_skin(const Scene& s, double min_bounding_radius) {
+  return s.numerics.skin >= 0 ? Real(s.numerics.skin) : Real(0.2 * min_bounding_radius);
+}
+// The cell edge: the largest pair's reach plus the skin.
+template <class Real>
+Real cell_edge(Real max_bounding_radius, Real skin) { return Real(2) * max_bounding_radius + skin; }
+}  // namespace detail
+
 template <class Real, class Exec, bool HasSQ>
 Simulation<Real, Exec, HasSQ>::Simulation(const Scene& scene) : scene_(scene) {
   tables_ = build_model_tables(scene_);
@@ -32,9 +43,9 @@ Simulation<Real, Exec, HasSQ>::Simulation(const std::vector<Scene>& members) {
     double rmin = 1e300, rmax = 0;
     for (const auto& sp : b.tables.back().species) { rmin = std::min(rmin, sp.radius); rmax = std::max(rmax, sp.radius); }
     // As the engine computes them alone (init()), in Real.
-    const Real skin = m.numerics.skin >= 0 ? Real(m.numerics.skin) : Real(0.2 * rmin);
+    const Real skin = detail::neighbor_skin<Real>(m, rmin);
     skins.push_back(double(skin));
-    cells.push_back(double(Real(2) * Real(rmax) + skin));
+    cells.push_back(double(detail::cell_edge(Real(rmax), skin)));
   }
   check_batch_members(members, skins, cells);
   b.species_per_member = int(b.tables[0].species.size());
@@ -70,8 +81,8 @@ void Simulation<Real, Exec, HasSQ>::init() {
   dt_ = Real(dt_seconds_);
   gravity_ = detail::to_vec<Real>(scene_.simulation.gravity);
   upload_species(scene_, tables_, HasSQ, dev_);
-  search_.skin = scene_.numerics.skin >= 0 ? Real(scene_.numerics.skin) : Real(0.2 * dev_.min_bounding_radius);
-  search_.cell_size = Real(2) * dev_.max_bounding_radius + search_.skin;
+  search_.skin = detail::neighbor_skin<Real>(scene_, dev_.min_bounding_radius);
+  search_.cell_size = detail::cell_edge(dev_.max_bounding_radius, search_.skin);
   upload_walls(scene_, double(dev_.max_bounding_radius + search_.skin), dev_);
   sq_options_ = solver_options<Real>(scene_, tables_);
   search_.pool.width = contact_pool_width(scene_);
