@@ -103,8 +103,26 @@ if(TUMBLER_HOST_FLAGS)
   target_compile_options(tumbler_core INTERFACE $<$<COMPILE_LANGUAGE:CXX>:${TUMBLER_HOST_FLAGS}>)
 endif()
 
+# The ranks of a run (core/comm.hpp): MPI when found (-DTUMBLER_MPI=OFF builds without it; a run
+# then has one rank).
+option(TUMBLER_MPI "use MPI when it is found" ON)
+add_library(tumbler_comm STATIC core/comm.cpp)
+target_link_libraries(tumbler_comm PUBLIC tumbler_core PRIVATE tumbler_warnings)
+set(TUMBLER_MPI_DESCRIPTION "none")
+if(TUMBLER_MPI)
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    target_link_libraries(tumbler_comm PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(tumbler_comm PRIVATE TUMBLER_HAVE_MPI)
+    set(TUMBLER_MPI_DESCRIPTION "MPI ${MPI_CXX_VERSION}")
+  else()
+    message(STATUS "MPI not found: runs have one rank (scripts/setup installs Open MPI)")
+  endif()
+endif()
+message(STATUS "MPI: ${TUMBLER_MPI_DESCRIPTION}")
+
 add_library(tumbler_shapes INTERFACE)
-target_link_libraries(tumbler_shapes INTERFACE tumbler_core)
+target_link_libraries(tumbler_shapes INTERFACE tumbler_core tumbler_comm)
 
 add_subdirectory(kernels)
 add_subdirectory(io)

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "apps/commands.hpp"
+#include "kernels/engine/decomposition.hpp"
 #include "apps/driver/scene_summary.hpp"
 #include "core/error.hpp"
 #include "io/ensemble.hpp"
@@ -38,7 +39,42 @@ Scene list_members(const io::Ensemble& e, const std::string& path) {
 }
 }  // namespace
 
-int cmd_check(const std::string& path, const std::string& backend, int sample_steps) {
+// The decomposition a run on P ranks would start with (kernels/engine/decomposition.hpp): RCB of
+// the set-up particles weighted by cost, each rank's ghosts within a cell edge of its box.
+void print_decompositions(const Engine& engine, const std::vector<int>& ranks) {
+  const HostParticles h = engine.host_particles();
+  if (h.n == 0) return;
+  std::vector<double> xyz, w;
+  for (std::size_t i = 0; i < h.n; ++i) {
+    xyz.insert(xyz.end(), {h.x(i, 0), h.x(i, 1), h.x(i, 2)});
+    w.push_back(engine.tables().species[std::size_t(h.species(i))].shape == kSuperquadric ? kSuperquadricWeight : 1.0);
+  }
+  const double halo = engine.cell_size();
+  for (int p : ranks) {
+    if (p < 2) continue;
+    const Decomposition d = bisect(xyz, w, p);
+    std::vector<double> owned(std::size_t(p), 0), ghosts(std::size_t(p), 0), load(std::size_t(p), 0);
+    for (std::size_t i = 0; i < h.n; ++i) {
+      const double* x = &xyz[3 * i];
+      const int o = d.owner_of(x);
+      owned[std::size_t(o)] += 1;
+      load[std::size_t(o)] += w[i];
+      for (int r = 0; r < p; ++r)
+        if (r != o && d.boxes[std::size_t(r)].distance(x) < halo) ghosts[std::size_t(r)] += 1;
+    }
+    double worst = 0, sum_g = 0, sum_o = 0;
+    for (int r = 0; r < p; ++r) {
+      worst = std::max(worst, owned[std::size_t(r)] > 0 ? ghosts[std::size_t(r)] / owned[std::size_t(r)] : 0.0);
+      sum_g += ghosts[std::size_t(r)];
+      sum_o += owned[std::size_t(r)];
+    }
+    fmt::print("  on {} ranks (mpirun -np {}): cuts {}; ghosts {:.1f}% of the owned particles on average, {:.1f}% on the rank with most "
+               "(halo {:.4g} m, at set-up); load imbalance {:.1f}%\n",
+               p, p, d.describe(), 100 * sum_g / std::max(sum_o, 1.0), 100 * worst, halo, 100 * imbalance(load));
+  }
+}
+
+int cmd_check(const std::string& path, const std::string& backend, int sample_steps, const std::vector<int>& ranks) {
   const std::string text = io::read_scene_text(path);
   const io::Ensemble ensemble = io::expand_ensemble(text, path);  // enabled only with [ensemble]
   const Scene scene = ensemble.enabled ? list_members(ensemble, path) : io::parse_scene(text, path);
@@ -152,6 +188,7 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
     } else if (ins.to_insert > 0) {
       fmt::print("  insertion: the first batch of {} particles fits the region\n", ins.inserted);
     }
+    print_decompositions(*engine, ranks);
     if (sample_steps <= 0) return finish();
     const auto t0 = std::chrono::steady_clock::now();
     engine->advance(sample_steps);

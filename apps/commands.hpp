@@ -21,7 +21,8 @@ struct CompareOptions {
 
 int cmd_info();
 int cmd_run(const RunOptions& o);
-int cmd_check(const std::string& scene, const std::string& backend, int sample_steps);
+// ranks: rank counts whose decomposition is printed (those below 2 are skipped).
+int cmd_check(const std::string& scene, const std::string& backend, int sample_steps, const std::vector<int>& ranks = {2, 4});
 int cmd_analyze(const std::string& dir, int axial_bins, bool plots, int stride,
                 const std::vector<double>& snapshot_times = {});
 int cmd_compare(const CompareOptions& o);

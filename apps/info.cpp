@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include "core/comm.hpp"
 #include "core/kokkos_compat.hpp"
 #include "core/version.hpp"
 
@@ -26,6 +27,9 @@ int cmd_info() {
   fmt::print("openmp threads: {}\n", concurrency<Kokkos::OpenMP>());
 #endif
   fmt::print("precisions: double float\n");
+  // MPI: compiled in, and this process's ranks (mpirun -np P tumbler info shows P).
+  if (mpi_compiled()) fmt::print("mpi: yes, {}\n", world()->describe());
+  else fmt::print("mpi: no (a build without MPI runs on one rank; scripts/setup installs Open MPI)\n");
   fmt::print("host instruction set: {}\n", TUMBLER_HOST_ARCH);
 #ifdef TUMBLER_SPHERES_ONLY
   fmt::print("shapes: sphere (built with -DTUMBLER_SUPERQUADRICS=OFF)\n");

@@ -6,11 +6,14 @@
 #include <string>
 
 #include "apps/commands.hpp"
+#include "core/comm.hpp"
 #include "core/error.hpp"
 #include "core/kokkos_compat.hpp"
 #include "core/version.hpp"
 
 int main(int argc, char** argv) {
+  // Under mpirun (a launcher's rank variables set) the ranks start MPI; otherwise nothing does.
+  if (tumbler::launcher_ranks() > 1) tumbler::mpi_start(&argc, &argv);
   CLI::App app{"Tumbler: discrete element simulation of spheres and superquadrics in rotating drums"};
   app.require_subcommand(1);
   app.set_version_flag("--version", TUMBLER_VERSION);
@@ -38,6 +41,10 @@ int main(int argc, char** argv) {
   check->add_option("--backend,-b", check_backend, "backend for the timed sample")->check(CLI::IsMember({"serial", "openmp", "cuda"}));
   check->add_option("--threads,-t", threads, threads_help)->check(CLI::PositiveNumber);
   check->add_option("--sample-steps", sample, "steps of the timed sample (0 skips it)")->check(CLI::NonNegativeNumber);
+  std::vector<int> check_ranks = {2, 4};
+  check->add_option("--ranks", check_ranks, "rank counts whose decomposition (mpirun -np P) is printed, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
 
   std::string adir;
   int bins = 100, stride = 1;
@@ -81,16 +88,20 @@ int main(int argc, char** argv) {
     tumbler::initialize_kokkos(threads);
     if (*info) rc = tumbler::app::cmd_info();
     else if (*run) rc = tumbler::app::cmd_run(ro);
-    else if (*check) rc = tumbler::app::cmd_check(check_scene, check_backend, sample);
+    else if (*check) rc = tumbler::app::cmd_check(check_scene, check_backend, sample, check_ranks);
     else if (*analyze) rc = tumbler::app::cmd_analyze(adir, bins, !no_plots, stride, snapshot_times);
     else if (*compare) rc = tumbler::app::cmd_compare(co);
-  } catch (const tumbler::Error& e) {
-    fmt::print(stderr, "tumbler: error: {}\n", e.what());
-    rc = tumbler::app::kExitError;
   } catch (const std::exception& e) {
+    const auto w = tumbler::world();
+    if (w->size() > 1) {
+      // One rank cannot go on: it says why and takes the others down (they may be waiting on it).
+      fmt::print(stderr, "tumbler: error (rank {} of {}): {}\n", w->rank(), w->size(), e.what());
+      w->abort(tumbler::app::kExitError);
+    }
     fmt::print(stderr, "tumbler: error: {}\n", e.what());
     rc = tumbler::app::kExitError;
   }
   if (Kokkos::is_initialized()) Kokkos::finalize();
+  tumbler::mpi_stop();
   return rc;
 }

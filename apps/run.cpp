@@ -25,6 +25,7 @@
 #include "apps/commands.hpp"
 #include "apps/driver/batch_runner.hpp"
 #include "apps/driver/run_driver.hpp"
+#include "core/comm.hpp"
 #include "core/error.hpp"
 #include "io/ensemble.hpp"
 #include "io/scene_reader.hpp"
@@ -213,6 +214,9 @@ int cmd_run(const RunOptions& o) {
   const io::Ensemble ensemble = io::expand_ensemble(io::read_scene_text(o.scene), o.scene);
   if (ensemble.enabled && o.batch && o.jobs > 1)
     throw Error("--batch --jobs " + std::to_string(o.jobs), "a batch is one process", "--batch (one store for all members) or --jobs J (J processes)");
+  if (world()->size() > 1 && (ensemble.enabled || o.batch || o.jobs > 1))
+    throw Error(o.scene, "an ensemble runs its members on one rank each (--jobs) or as one batch (--batch), not under mpirun",
+                "tumbler run without mpirun for an ensemble; mpirun -np P tumbler run for one scene");
   if (ensemble.enabled) return run_ensemble(o, ensemble);
   if (o.batch)
     throw Error("--batch", o.scene + " is one scene, not an ensemble", "--batch with an [ensemble] scene (docs/scenes.md)");

@@ -54,3 +54,17 @@ add_test(NAME GpuRun.ListsEveryPhase
   COMMAND ${CMAKE_SOURCE_DIR}/perf/gpu/run ${CMAKE_CURRENT_BINARY_DIR}/gpu-run-list --cpu --build ${CMAKE_BINARY_DIR} --list)
 set_tests_properties(GpuRun.ListsEveryPhase PROPERTIES
   PASS_REGULAR_EXPRESSION "tests \\(--gtest_filter=.*demo: tumbler run.*spheres_4M float.*ellipsoids_200k double --accumulation half_scatter.*--pair-policy team --team-size 8 --vector-length 16.*kernels: bench_kernel_step")
+
+# A run divided among ranks (tests/ranks/): one executable run by mpiexec on 1, 2, 3 and 4 ranks
+# (more ranks than this machine's cores: oversubscribed, each rank on one thread).
+if(TARGET MPI::MPI_CXX AND MPIEXEC_EXECUTABLE)
+  target_compile_definitions(test_mpi_run PRIVATE TUMBLER_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  add_executable(test_ranks ranks/test_ranks.cpp)
+  target_link_libraries(test_ranks PRIVATE tumbler_kernels GTest::gtest tumbler_warnings)
+  target_include_directories(test_ranks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  foreach(np 1 2 3 4)
+    add_test(NAME Ranks.np${np} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_ranks>)
+    set_tests_properties(Ranks.np${np} PROPERTIES TIMEOUT 600 PROCESSORS 2
+      ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+  endforeach()
+endif()

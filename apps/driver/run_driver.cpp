@@ -59,6 +59,27 @@ std::vector<io::TrajectoryWriter::Species> writer_species(const Scene& s, const 
   return out;
 }
 
+// The particles in the order of their ids: every frame lists them alike, whatever the rank count
+// and the order the engine keeps them in.
+HostParticles in_id_order(const HostParticles& h) {
+  bool sorted = true;
+  for (std::size_t i = 1; i < h.n && sorted; ++i) sorted = h.id(i - 1) < h.id(i);
+  if (sorted) return h;
+  std::vector<std::size_t> o(h.n);
+  for (std::size_t i = 0; i < h.n; ++i) o[i] = i;
+  std::sort(o.begin(), o.end(), [&](std::size_t a, std::size_t b) { return h.id(a) < h.id(b); });
+  HostParticles s;
+  s.allocate(h.n);
+  for (std::size_t k = 0; k < h.n; ++k) {
+    const std::size_t i = o[k];
+    for (int d = 0; d < 3; ++d) { s.x(k, d) = h.x(i, d); s.v(k, d) = h.v(i, d); s.omega(k, d) = h.omega(i, d); }
+    for (int d = 0; d < 4; ++d) s.q(k, d) = h.q(i, d);
+    s.species(k) = h.species(i);
+    s.id(k) = h.id(i);
+  }
+  return s;
+}
+
 std::string human_time(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   if (s < 120) return fmt::format("{:.0f} s", s);
@@ -78,7 +99,10 @@ void install_stop_signals() {
 RunDriver::~RunDriver() = default;
 
 RunDriver::RunDriver(const RunOptions& o) : RunDriver(o, false) {
-  engine_ = make_engine(scene_, o_.backend);
+  comm_ = world();
+  root_ = comm_->rank() == 0;
+  if (!root_) log_.mute();
+  engine_ = make_engine(scene_, o_.backend, comm_->size() > 1 ? comm_ : nullptr);
   configure();
   // Set-up (insertion may fail on a bad scene) happens before any file is written.
   if (o_.resume.empty()) engine_->setup();
@@ -130,30 +154,35 @@ void RunDriver::load_resume() {
 
 // run.log, the trajectory (created, or reopened after a resume) and its first frame.
 void RunDriver::open_outputs() {
-  fs::create_directories(out_);
+  if (root_) fs::create_directories(out_);
   traj_path_ = (fs::path(out_) / "trajectory.h5").string();
   ckpt_path_ = (fs::path(out_) / "checkpoint.h5").string();
   last_good_path_ = (fs::path(out_) / "last_good.h5").string();
   // Threads the run's backend uses: one on Serial, the host's OpenMP threads otherwise.
   threads_ = engine_->backend() == std::string("serial") ? 1 : Kokkos::DefaultHostExecutionSpace().concurrency();
-  log_.open((fs::path(out_) / "run.log").string(), !o_.resume.empty());
+  if (root_) log_.open((fs::path(out_) / "run.log").string(), !o_.resume.empty());
   log_.say(false, "tumbler {} run {} backend {} precision {} threads {} accumulation {}", TUMBLER_VERSION, o_.scene,
            engine_->backend(), engine_->precision(), threads_, engine_->accumulation());
+  if (comm_->size() > 1) log_.say(false, "ranks: {}", comm_->describe());
   // What loading the scene found worth saying (a normalised orientation, a resized species, ...).
   for (const auto& w : scene_.warnings) log_.say(!in_batch_, "warning: {}", w);
-  if (scene_.output.enabled) {
+  frames_on_ = scene_.output.enabled;
+  if (frames_on_) {
     if (o_.resume.empty()) {
       io::TrajectoryWriter::Metadata meta;
       meta.backend = engine_->backend();
       meta.precision = engine_->precision();
       meta.dt = dt_;
       meta.scene_text = scene_.source_text;
-      writer_ = std::make_unique<io::TrajectoryWriter>(
-          io::TrajectoryWriter::create(traj_path_, meta, writer_species(scene_, engine_->tables()), scene_.drum, scene_.meshes));
-      timed(frames_spent_, [&] { writer_->write_frame(engine_->host_particles(), engine_->time(), engine_->step(), engine_->drum_angle()); });
+      if (root_)
+        writer_ = std::make_unique<io::TrajectoryWriter>(
+            io::TrajectoryWriter::create(traj_path_, meta, writer_species(scene_, engine_->tables()), scene_.drum, scene_.meshes));
+      frames_written_ = 0;
+      write_frame();
       last_frame_step_ = engine_->step();
     } else {
-      writer_ = std::make_unique<io::TrajectoryWriter>(io::TrajectoryWriter::append(traj_path_, resumed_.frames_written));
+      if (root_) writer_ = std::make_unique<io::TrajectoryWriter>(io::TrajectoryWriter::append(traj_path_, resumed_.frames_written));
+      frames_written_ = resumed_.frames_written;
     }
   }
   if (o_.resume.empty())
@@ -167,7 +196,7 @@ void RunDriver::open_outputs() {
 // The state a checkpoint holds: the engine's, plus where output and checkpoints stand.
 RunState RunDriver::current_state() const {
   RunState st = engine_->state();
-  st.frames_written = writer_ ? writer_->frames_written() : 0;
+  st.frames_written = frames_on_ ? frames_written_ : 0;
   st.next_frame_time = next_frame_;
   st.next_checkpoint_time = next_ckpt_;
   return st;
@@ -186,7 +215,7 @@ void RunDriver::save(const char* why) {
   RunState st;
   timed(ckpt_spent_, [&] {
     st = current_state();
-    io::write_checkpoint(ckpt_path_, st);
+    if (root_) io::write_checkpoint(ckpt_path_, st);
   });
   log_.say(false, "checkpoint ({}) at t = {:g} s, step {}: {}", why, engine_->time(), engine_->step(), ckpt_path_);
   if (scene_.numerics.guard) keep_last_good(std::move(st));
@@ -197,7 +226,7 @@ void RunDriver::report_short_batch() {
   const StepReport& r = engine_->report();
   if (r.short_batches <= short_batches_) return;
   short_batches_ = r.short_batches;
-  if (!o_.quiet && tty_) fmt::print(stderr, "\n");
+  if (!o_.quiet && tty_ && root_) fmt::print(stderr, "\n");
   log_.say(!o_.quiet, "insertion at t = {:g} s: the region had room for part of the batch; {} of {} particles are in, the rest "
            "follow with the next batches (insertion.every_steps)", engine_->time(), r.inserted, r.to_insert);
 }
@@ -213,10 +242,19 @@ std::int64_t RunDriver::next_chunk() const {
   return chunk;
 }
 
+// A frame: the particles (gathered from every rank), written by the first.
+void RunDriver::write_frame() {
+  timed(frames_spent_, [&] {
+    const HostParticles h = engine_->host_particles();
+    if (writer_) writer_->write_frame(in_id_order(h), engine_->time(), engine_->step(), engine_->drum_angle());
+  });
+  ++frames_written_;
+}
+
 void RunDriver::write_frame_if_due() {
   const double t = engine_->time();
-  if (!writer_ || t < next_frame_ - 0.5 * dt_) return;
-  timed(frames_spent_, [&] { writer_->write_frame(engine_->host_particles(), t, engine_->step(), engine_->drum_angle()); });
+  if (!frames_on_ || t < next_frame_ - 0.5 * dt_) return;
+  write_frame();
   last_frame_step_ = engine_->step();
   while (next_frame_ <= t + 0.5 * dt_) next_frame_ += frame_every_ > 0 ? frame_every_ : end_time_;
 }
@@ -226,7 +264,9 @@ bool RunDriver::checkpoint_if_due(clock::time_point now) {
   const double t = engine_->time();
   bool due = t >= next_ckpt_ - 0.5 * dt_;
   if (due) while (next_ckpt_ <= t + 0.5 * dt_) next_ckpt_ += ckpt_every_;
-  if (std::chrono::duration<double>(now - last_ckpt_wall_).count() >= scene_.checkpoint.every_wall_seconds) due = true;
+  bool by_wall = std::chrono::duration<double>(now - last_ckpt_wall_).count() >= scene_.checkpoint.every_wall_seconds;
+  if (comm_->size() > 1) by_wall = comm_->any(by_wall && root_);  // the first rank's clock decides for all
+  if (by_wall) due = true;
   if (due) { save("periodic"); last_ckpt_wall_ = now; }
   return due;
 }
@@ -247,7 +287,7 @@ int RunDriver::stop(bool ckpt_written, bool by_wall_time) {
 }
 
 void RunDriver::progress(clock::time_point now) {
-  if (o_.quiet || (std::chrono::duration<double>(now - last_progress_).count() < 1.0 && engine_->step() < total_steps_)) return;
+  if (o_.quiet || !root_ || (std::chrono::duration<double>(now - last_progress_).count() < 1.0 && engine_->step() < total_steps_)) return;
   last_progress_ = now;
   const double wall = std::chrono::duration<double>(now - t0_).count();
   const double rate = particle_steps_ / std::max(wall, 1e-9);
@@ -295,14 +335,22 @@ int RunDriver::after_steps(std::int64_t done, std::size_t n_before) {
   const bool ckpt_written = checkpoint_if_due(now);
   if (scene_.numerics.guard && engine_->step() >= last_good_step_ + scene_.numerics.guard_every)
     timed(snap_spent_, [&] { keep_last_good(current_state()); });
-  const bool wall_stop = o_.stop_after >= 0 && std::chrono::duration<double>(now - t0_).count() >= o_.stop_after;
+  bool wall_stop = o_.stop_after >= 0 && std::chrono::duration<double>(now - t0_).count() >= o_.stop_after;
+  if (comm_->size() > 1) {
+    // A signal reaches the ranks at different steps, a wall clock differs between them: the stop
+    // is decided for all (the first rank's clock, any rank's signal).
+    double want[2] = {wall_stop && root_ ? 1.0 : 0.0, double(g_stop.load())};
+    comm_->max(want, 2);
+    wall_stop = want[0] > 0.5;
+    if (want[1] > 0) g_stop.store(int(want[1]));
+  }
   if (wall_stop || g_stop.load() != 0) return stop(ckpt_written, wall_stop);
   progress(now);
   return -1;
 }
 
 int RunDriver::finish() {
-  if (!o_.quiet && tty_) fmt::print(stderr, "\n");
+  if (!o_.quiet && tty_ && root_) fmt::print(stderr, "\n");
   write_last_frame();
   save("end");
   writer_.reset();  // the trajectory complete and closed: readable by anyone
@@ -312,8 +360,8 @@ int RunDriver::finish() {
 
 // The last frame is the end state.
 void RunDriver::write_last_frame() {
-  if (!writer_ || last_frame_step_ == engine_->step()) return;
-  timed(frames_spent_, [&] { writer_->write_frame(engine_->host_particles(), engine_->time(), engine_->step(), engine_->drum_angle()); });
+  if (!frames_on_ || last_frame_step_ == engine_->step()) return;
+  write_frame();
 }
 
 }  // namespace tumbler::driver

@@ -49,8 +49,11 @@ int stop_signal();
 class RunLog {
  public:
   void open(const std::string& path, bool append) { f_.open(path, append ? std::ios::app : std::ios::trunc); }
+  // A rank other than the first says nothing: the first speaks for the run.
+  void mute() { muted_ = true; }
   template <class... A>
   void say(bool to_stderr, fmt::format_string<A...> f, A&&... a) {
+    if (muted_) return;
     const std::string s = fmt::format(f, std::forward<A>(a)...);
     if (to_stderr) fmt::print(stderr, "{}\n", s);
     if (f_) { f_ << s << '\n'; f_.flush(); }
@@ -58,6 +61,7 @@ class RunLog {
 
  private:
   std::ofstream f_;
+  bool muted_ = false;
 };
 
 class RunDriver {
@@ -110,6 +114,7 @@ class RunDriver {
   void report_short_batch();
   void configure();
   void write_frame_if_due();
+  void write_frame();
   bool checkpoint_if_due(clock::time_point now);
   int stop(bool ckpt_written, bool by_wall_time);
   void progress(clock::time_point now);
@@ -133,6 +138,12 @@ class RunDriver {
   int threads_ = 1;
   bool tty_ = false;
   bool in_batch_ = false;  // a batch's member: what a run alone prints goes to its run.log only
+  // The run's ranks (core/comm.hpp): every rank steps, gathers and decides alike; the first alone
+  // writes the trajectory, the checkpoints, run.log and the progress line.
+  std::shared_ptr<const Comm> comm_ = single_rank();
+  bool root_ = true;
+  bool frames_on_ = false;
+  std::int64_t frames_written_ = 0;
 };
 
 }  // namespace tumbler::driver

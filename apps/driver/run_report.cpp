@@ -70,7 +70,7 @@ void RunDriver::report_unstable(const GuardReport& g) {
   }
   std::string saved;
   try {
-    io::write_checkpoint(last_good_path, last_good);
+    if (root_) io::write_checkpoint(last_good_path, last_good);
     saved = fmt::format("the last good state, step {} (t = {:g} s), is in {} (checkpoint.h5 is left as it was).\n"
                         "  Replay from it with: tumbler run {} --out {} --resume {}\n"
                         "  (resume needs the unchanged scene, end_time aside; after changing dt, start afresh)",

@@ -10,6 +10,8 @@
 // (docs/architecture.md).
 #pragma once
 
+#include <climits>
+
 #include <Kokkos_Core.hpp>
 
 #include "core/particles.hpp"
@@ -40,8 +42,13 @@ struct ClosingPass {
   Kokkos::View<int*, mem> member_due = {};
   Real limit2 = 0;
   int member_materials = 1;  // a particle's member: its material / member_materials
+  // A rank's ghosts (rows from `owned` on) are integrated too (their state is replaced before it
+  // is used) but count in no statistic: their owner counts them.
+  int owned = INT_MAX;
 
-  KOKKOS_INLINE_FUNCTION void operator()(int i, detail::KickStats<Real>& st) const {
+  KOKKOS_INLINE_FUNCTION void operator()(int i, detail::KickStats<Real>& owner_stats) const {
+    detail::KickStats<Real> ghost_stats;
+    detail::KickStats<Real>& st = i < owned ? owner_stats : ghost_stats;
     const SpeciesParams<Real>& s = sp(species(i));
     const Vec3<Position> xp = load3<Position>(x, i);
     const Vec3<Real> vi = load3<Real>(v, i), wi = load3<Real>(w, i);

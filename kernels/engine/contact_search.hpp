@@ -60,6 +60,7 @@ struct ContactSearch {
   Kokkos::View<int*, mem> row_of_id, match;
   PositionView x_build;  // positions at the last list build
   bool due = true;       // the next step rebuilds before its forces
+  int ghost_begin = INT_MAX;  // a rank's ghosts from this row on: no ghost-ghost pairs (neighbor_list.hpp)
 
   // Room for n particles' build positions (contents kept).
   void grow(std::size_t n) {
@@ -83,9 +84,9 @@ struct ContactSearch {
     const RadiusOf<Real, Exec> radius_of{species, sp};
     if constexpr (HasSQ) {
       build_typed_neighbor_lists<3>(x, id, n, radius_of, PairTypeOf<Real, Exec>{species, sp}, skin, domain, grid, half, lists, 0b110u, false,
-                                    keep, kept);
+                                    keep, kept, ghost_begin);
     } else {
-      build_neighbor_list(x, id, n, radius_of, skin, domain, grid, half, lists[0], false, kSphereListsByCell, keep, kept);
+      build_neighbor_list(x, id, n, radius_of, skin, domain, grid, half, lists[0], false, kSphereListsByCell, keep, kept, ghost_begin);
     }
   }
 

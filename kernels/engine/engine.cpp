@@ -65,9 +65,11 @@ std::vector<std::string> available_backends() {
   return b;
 }
 
-std::unique_ptr<Engine> make_engine(const Scene& scene, const std::string& backend) {
+std::unique_ptr<Engine> make_engine(const Scene& scene, const std::string& backend, std::shared_ptr<const Comm> comm) {
   const auto& m = detail::makers_for(backend);
-  return scene.simulation.precision == Precision::Double ? m.scene_double(scene) : m.scene_float(scene);
+  auto e = scene.simulation.precision == Precision::Double ? m.scene_double(scene) : m.scene_float(scene);
+  if (comm) e->set_comm(std::move(comm));
+  return e;
 }
 
 std::unique_ptr<BatchEngine> make_batch_engine(const std::vector<Scene>& members, const std::string& backend) {

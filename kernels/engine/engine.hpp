@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/comm.hpp"
 #include "core/scene.hpp"
 #include "core/state.hpp"
 #include "kernels/engine/reports.hpp"
@@ -28,7 +29,7 @@ class Engine {
   virtual double time() const = 0;
   virtual std::int64_t step() const = 0;
   virtual double drum_angle() const = 0;
-  virtual std::size_t size() const = 0;
+  virtual std::size_t size() const = 0;  // particles of the whole run (every rank's)
   virtual bool insertion_done() const = 0;
   virtual const StepReport& report() const = 0;
   virtual EnergyReport energy() const = 0;
@@ -42,6 +43,11 @@ class Engine {
   virtual std::string precision() const = 0;
   virtual bool superquadrics() const = 0;
   virtual std::string accumulation() const = 0;
+  // The ranks the run is divided among (core/comm.hpp), given before setup() or restore(). On
+  // several ranks every call that steps, restores or returns particles, a state or energies is
+  // made by every rank together.
+  virtual void set_comm(std::shared_ptr<const Comm> comm) = 0;
+  virtual RankReport ranks() const = 0;
 };
 
 // A batch of ensemble members in one particle store (kernels/engine/members.hpp): the batch
@@ -72,7 +78,8 @@ class BatchEngine {
 std::vector<std::string> available_backends();
 // backend: one of available_backends(), or "" for the fastest available. Precision and the shape
 // kernels come from the scene: superquadric code is instantiated only if a species needs it.
-std::unique_ptr<Engine> make_engine(const Scene& scene, const std::string& backend = "");
+// comm: the ranks (nullptr: one).
+std::unique_ptr<Engine> make_engine(const Scene& scene, const std::string& backend = "", std::shared_ptr<const Comm> comm = nullptr);
 // A batch of members that can share one (members.hpp; throws tumbler::Error naming what differs).
 std::unique_ptr<BatchEngine> make_batch_engine(const std::vector<Scene>& members, const std::string& backend = "");
 

@@ -20,6 +20,8 @@ struct NewParticles {
   std::vector<double> x, v, omega, force;  // 3 per particle; force: the force of the first half-kick
   std::vector<double> q;                   // 4 per particle: unit quaternion (w, x, y, z), body -> world
   std::vector<int> species;
+  // Given ids (a rank's share of a batch numbered on every rank alike); empty: next_id on.
+  std::vector<std::int64_t> id;
   std::size_t size() const { return species.size(); }
   // A particle at rest in orientation (1, 0, 0, 0) and no spin unless set after.
   void add(int sp, const double pos[3], const double vel[3], const double f[3]) {
@@ -40,7 +42,7 @@ struct EntryStage {
 }  // namespace detail
 
 // Appends `add` to the store (whose capacity the caller has grown to fit) with ids next_id,
-// next_id + 1, ...; their rows of `wall_history` are cleared. Returns the first new row.
+// next_id + 1, ... (or add.id, leaving next_id as it is); their rows of `wall_history` are cleared. Returns the first new row.
 template <class Real, class Exec>
 std::size_t append_particles(ParticleStore<Real, Exec>& p, const Kokkos::View<Real**, typename Exec::memory_space>& wall_history,
                              const NewParticles& add, std::int64_t& next_id) {
@@ -61,7 +63,7 @@ std::size_t append_particles(ParticleStore<Real, Exec>& p, const Kokkos::View<Re
     }
     for (int d = 0; d < 4; ++d) h.q(k, d) = add.q[4 * k + d];
     h.species(k) = add.species[k];
-    h.id(k) = next_id++;
+    h.id(k) = add.id.empty() ? next_id++ : add.id[k];
   }
   const auto x = Kokkos::create_mirror_view_and_copy(mem(), h.x);
   const auto v = Kokkos::create_mirror_view_and_copy(mem(), h.v);

@@ -82,6 +82,28 @@ struct StepReport {
   std::int64_t contact_reuses = 0;
 };
 
+// What a rank's exchanges cost so far (kernels/engine/detail/stepper_ranks.hpp).
+struct RankTraffic {
+  std::int64_t exchanges = 0, rebuilds = 0;
+  std::int64_t particles_sent = 0, particles_received = 0;  // migrants, at rebuilds
+  double bytes_sent = 0;        // ghosts each step, migrants, pair states and new ghosts at rebuilds
+  double message_seconds = 0;   // in the messages (waiting included)
+  double pack_seconds = 0;      // packing and unpacking the ghosts
+  double reduce_seconds = 0;    // the step's reductions (statistics, the rebuild test)
+  double rebuild_seconds = 0;   // whole rebuilds with migration (lists included)
+};
+
+// A run's ranks as one rank sees them.
+struct RankReport {
+  int ranks = 1, rank = 0;
+  std::size_t owned = 0, ghosts = 0;  // this rank's
+  std::size_t ghosts_total = 0;       // every rank's ghosts
+  double imbalance = 0;               // at the last rebuild: the heaviest rank over the mean, minus one
+  std::int64_t rebalances = 0;        // decompositions computed (the first included)
+  std::string decomposition;          // the cuts
+  RankTraffic traffic;                // this rank's
+};
+
 struct EnergyReport {
   double kinetic_translational = 0;
   double kinetic_rotational = 0;

@@ -19,10 +19,16 @@
 #include <cstdint>
 #include <vector>
 
+#include <map>
+#include <memory>
+#include <set>
+
+#include "core/comm.hpp"
 #include "core/particles.hpp"
 #include "core/scene.hpp"
 #include "core/state.hpp"
 #include "kernels/engine/contact_search.hpp"
+#include "kernels/engine/decomposition.hpp"
 #include "kernels/engine/device_tables.hpp"
 #include "kernels/engine/insertion_plan.hpp"
 #include "kernels/engine/members.hpp"
@@ -71,7 +77,10 @@ class Simulation {
   std::int64_t step_index() const { return step_; }
   double drum_angle() const { return drum_angle_; }
   double drum_omega() const { return drum_omega_now_; }
+  // Particles this rank holds: on one rank all of them; on several, owned and ghosts.
   std::size_t size() const { return p_.size; }
+  // Particles of the whole run (every rank's owned ones).
+  std::size_t global_size() const { return distributed() ? global_size_ : p_.size; }
   bool insertion_done() const;
   const StepReport& report() const { return report_; }
   const ModelTables& tables() const { return tables_; }
@@ -91,6 +100,21 @@ class Simulation {
   void add_particle(int species, const Vec3<double>& x, const Vec3<double>& v, const Vec3<double>& omega = {},
                     const Quat<double>& q = {});
   void force_rebuild() { search_.due = true; rebuild_all_ = true; }
+
+  // The ranks the run is divided among (kernels/engine/detail/stepper_ranks.hpp); set before
+  // setup() or restore(). One rank (the default) is the run as it always was.
+  void set_comm(std::shared_ptr<const Comm> c);
+  bool distributed() const { return comm_->size() > 1; }
+  const Comm& comm() const { return *comm_; }
+  int owned() const { return distributed() ? n_own_ : int(p_.size); }
+  int ghosts() const { return distributed() ? n_ghost_ : 0; }
+  std::size_t ghosts_total() const { return ghost_total_; }
+  const Decomposition& decomposition() const { return decomp_; }
+  // These boxes from now on, never recomputed (tests: a cut where a test wants it).
+  void fix_decomposition(const Decomposition& d) { decomp_ = d; decomp_fixed_ = true; }
+  double last_imbalance() const { return last_imbalance_; }
+  std::int64_t rebalances() const { return rebalances_; }
+  const RankTraffic& traffic() const { return traffic_; }
 
   EnergyReport energy() const;
   HostParticles host_particles() const;
@@ -130,6 +154,25 @@ class Simulation {
   void keep_previous_lists(int n, int kept);
   void restore_held_positions(int n);
   void upload_member_omega();
+  // Ranks (stepper_ranks.hpp).
+  void rebuild_ranks();
+  void exchange_ghosts();
+  void reduce_step_stats(ContactStats<Real>& cs, detail::KickStats<Real>& ks);
+  void gather_offenders(bool have_worst);
+  void set_ghost_plan(const std::vector<std::vector<int>>& rows, const std::vector<std::vector<double>>& recv);
+  void import_moved_history(const std::map<std::pair<std::int64_t, std::int64_t>, const double*>& records, const std::set<std::int64_t>& arrived);
+  NewParticles keep_owned(const NewParticles& all, std::int64_t first_id, const std::vector<std::array<double, 4>>& existing);
+  std::vector<std::array<double, 4>> all_positions() const;
+  HostParticles gather_particles(std::vector<double>* extra = nullptr, int extra_width = 0, const std::vector<double>* mine_extra = nullptr) const;
+  RunState gather_state() const;
+  void restore_ranks(const RunState& s);
+  void restore_local(const RunState& s);
+  RunState clock_state() const;
+  HostParticles host_rows(std::size_t n) const;
+  double particle_weight(int species) const;
+  bool reports_pair(int row, int partner, const std::int64_t* ids) const;
+  template <class Fn>
+  void visit_pair_history(Fn&& fn) const;
 
  private:
   void init();
@@ -176,6 +219,21 @@ class Simulation {
   Kokkos::View<int*, mem> kept_perm_, kept_now_, kept_off_[kTypes], kept_nb_[kTypes];
   KeptRows<kTypes, Exec> kept_rows_;
   bool rebuild_all_ = true;  // the next rebuild is every member's (set-up, restore, a full pool)
+  // Ranks: owned rows [0, n_own_), ghosts [n_own_, n_own_ + n_ghost_), and (between a batch's
+  // entry and the rebuild it calls) newly inserted owned rows after them.
+  std::shared_ptr<const Comm> comm_ = single_rank();
+  int n_own_ = 0, n_ghost_ = 0;
+  std::size_t global_size_ = 0, ghost_total_ = 0;
+  Decomposition decomp_;
+  bool decomp_fixed_ = false;
+  double last_imbalance_ = 0;
+  std::int64_t rebalances_ = 0;
+  std::vector<int> send_n_, send_off_, recv_n_, recv_off_;  // the ghost exchange, in doubles per rank
+  int send_count_ = 0;
+  Kokkos::View<int*, mem> send_rows_;
+  Kokkos::View<double*, mem> send_buf_, recv_buf_;
+  Kokkos::View<std::int64_t*, mem> prev_ids_;
+  RankTraffic traffic_;
 };
 
 }  // namespace tumbler
@@ -185,6 +243,7 @@ class Simulation {
 #include "kernels/engine/detail/stepper_guard.hpp"
 #include "kernels/engine/detail/stepper_members.hpp"
 #include "kernels/engine/detail/stepper_snapshot.hpp"
+#include "kernels/engine/detail/stepper_ranks.hpp"
 
 // Every backend/precision/shape combination is compiled once, in kernels/engine/backends/<backend>_<real>.cpp;
 // other translation units (tests, benchmarks) link to it instead of instantiating it again.

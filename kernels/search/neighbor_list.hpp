@@ -19,6 +19,7 @@
 
 #include <Kokkos_Core.hpp>
 
+#include <climits>
 #include <cstdint>
 #include <type_traits>
 
@@ -55,6 +56,9 @@ struct PairStencil {
   CellGrid<Real, Exec> g;
   bool half;
   bool by_cell = false;  // a half list's owner by cell order, not by id (above)
+  // Particles from this index on are another rank's (ghosts): a pair of two ghosts is that rank's
+  // business, and none is listed here.
+  int ghost_begin = INT_MAX;
 
   // Distances in the positions' own precision (double positions in a float run).
   using P = std::remove_const_t<typename XView::value_type>;
@@ -84,7 +88,7 @@ struct PairStencil {
           const int cc = g.index(xx, y, z);
           for (int k = g.offsets(cc); k < g.offsets(cc + 1); ++k) {
             const int j = g.sorted(k);
-            if (j == i || (by_id && id(j) <= idi) || (forward && order == 0 && j < i)) continue;
+            if (j == i || (by_id && id(j) <= idi) || (forward && order == 0 && j < i) || (i >= ghost_begin && j >= ghost_begin)) continue;
             const Real cut = ri + radius_of(j) + skin;
             const Vec3<Real> d(pd.separation(xi, load3<P>(x, j)));
             if (norm2(d) < cut * cut) f(j);
@@ -121,12 +125,13 @@ struct NoKeptRows {
 // quarter when it must), so a rebuild allocates nothing in the steady state. Only the lists whose
 // bit is set in owner_lists get the owner of each entry (pair-parallel kernels need it; row
 // kernels do not, and it costs 4 B an entry). by_cell: a half list's owners by cell (above).
-// keep, kept: rows copied from the previous lists (KeptRows; NoKeptRows: none).
+// keep, kept: rows copied from the previous lists (KeptRows; NoKeptRows: none). ghost_begin: the
+// first ghost row (PairStencil).
 template <int NT, class Real, class Exec, class XView, class IdView, class RadiusFn, class TypeFn, class Keep = NoKeptRows>
 void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const RadiusFn& radius_of, const TypeFn& type_of,
                                 Real skin, const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half,
                                 NeighborList<Exec>* lists, unsigned owner_lists = ~0u, bool by_cell = false, const Keep& keep = {},
-                                const KeptRows<NT, Exec>& kept = {}) {
+                                const KeptRows<NT, Exec>& kept = {}, int ghost_begin = INT_MAX) {
   using mem = typename Exec::memory_space;
   detail::ListViews<NT, Exec> off, nb, own;
   for (int t = 0; t < NT; ++t) {
@@ -140,7 +145,7 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
     }
     off.v[t] = l.offsets;
   }
-  const PairStencil<Real, Exec, XView, IdView, RadiusFn> stencil{x, id, radius_of, skin, dom, grid, half, by_cell};
+  const PairStencil<Real, Exec, XView, IdView, RadiusFn> stencil{x, id, radius_of, skin, dom, grid, half, by_cell, ghost_begin};
   Kokkos::parallel_for(
       "tumbler::nl_count", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
         if (keep(i)) {
@@ -207,8 +212,10 @@ void build_typed_neighbor_lists(const XView& x, const IdView& id, int n, const R
 template <class Real, class Exec, class XView, class IdView, class RadiusFn, class Keep = NoKeptRows>
 void build_neighbor_list(const XView& x, const IdView& id, int n, const RadiusFn& radius_of, Real skin,
                          const Domain<Real>& dom, const CellGrid<Real, Exec>& grid, bool half, NeighborList<Exec>& list,
-                         bool with_owner = true, bool by_cell = false, const Keep& keep = {}, const KeptRows<1, Exec>& kept = {}) {
-  build_typed_neighbor_lists<1>(x, id, n, radius_of, SingleListType{}, skin, dom, grid, half, &list, with_owner ? 1u : 0u, by_cell, keep, kept);
+                         bool with_owner = true, bool by_cell = false, const Keep& keep = {}, const KeptRows<1, Exec>& kept = {},
+                         int ghost_begin = INT_MAX) {
+  build_typed_neighbor_lists<1>(x, id, n, radius_of, SingleListType{}, skin, dom, grid, half, &list, with_owner ? 1u : 0u, by_cell, keep, kept,
+                                ghost_begin);
 }
 
 }  // namespace tumbler

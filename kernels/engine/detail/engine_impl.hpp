@@ -27,10 +27,24 @@ class EngineImpl final : public Engine {
   double time() const override { return sim_.time(); }
   std::int64_t step() const override { return sim_.step_index(); }
   double drum_angle() const override { return sim_.drum_angle(); }
-  std::size_t size() const override { return sim_.size(); }
+  std::size_t size() const override { return sim_.global_size(); }
   bool insertion_done() const override { return sim_.insertion_done(); }
   const StepReport& report() const override { return sim_.report(); }
   EnergyReport energy() const override { return sim_.energy(); }
+  void set_comm(std::shared_ptr<const Comm> c) override { sim_.set_comm(std::move(c)); }
+  RankReport ranks() const override {
+    RankReport r;
+    r.ranks = sim_.comm().size();
+    r.rank = sim_.comm().rank();
+    r.owned = std::size_t(sim_.owned());
+    r.ghosts = std::size_t(sim_.ghosts());
+    r.ghosts_total = sim_.ghosts_total();
+    r.imbalance = sim_.last_imbalance();
+    r.rebalances = sim_.rebalances();
+    r.decomposition = sim_.decomposition().describe();
+    r.traffic = sim_.traffic();
+    return r;
+  }
   HostParticles host_particles() const override { return sim_.host_particles(); }
   RunState state() const override { return sim_.state(); }
   void restore(const RunState& s) override { sim_.restore(s); }
@@ -135,6 +149,10 @@ class MemberEngineImpl final : public Engine {
   std::string precision() const override { return b_.precision(); }
   bool superquadrics() const override { return HasSQ; }
   std::string accumulation() const override { return b_.accumulation(); }
+  void set_comm(std::shared_ptr<const Comm> c) override {
+    if (c && c->size() > 1) throw Error("batch member " + std::to_string(m_), "a batch runs on one rank");
+  }
+  RankReport ranks() const override { return RankReport{}; }
 
  private:
   const BatchMembers& mem() const { return b_.sim().members(); }

@@ -70,6 +70,7 @@ void Simulation<Real, Exec, HasSQ>::wall_forces_and_close_kick(bool kick) {
   ClosingPass<Real, Exec, HasSQ> pass{p_.x, search_.x_build, p_.v, p_.omega, p_.f, p_.torque, p_.q, p_.species, dev_.species,
                                       acc_.copies.fold(), walls, domain_cast<Position>(search_.domain), gravity_, dt_,
                                       Real(0.5) * dt_, kick};
+  if (distributed()) pass.owned = n_own_;
   if (batch_.enabled()) {
     pass.member_due = member_due_;
     pass.limit2 = Real(0.25) * search_.skin * search_.skin;
@@ -92,6 +93,7 @@ void Simulation<Real, Exec, HasSQ>::read_step_stats() {
   detail::KickStats<Real> ks;
   Kokkos::deep_copy(ks, kick_stats_);
   if (acc_.wants_full_list()) cs.contacts /= 2;  // each contact was seen from both sides
+  if (distributed()) reduce_step_stats(cs, ks);
   for (int k = 0; k < 5; ++k) newton_totals_[k] += cs.newton[k];
   if constexpr (HasSQ) {
     report_.newton_solves = newton_totals_[0];
@@ -140,6 +142,7 @@ void Simulation<Real, Exec, HasSQ>::predict_rebuild() {
         if (member_due.data() != nullptr && d2 > limit2) member_due(s.material / mats) = 1;
       },
       Kokkos::Max<Real>(m2));
+  if (distributed()) m2 = Real(comm_->max(double(m2)));
   if (m2 > Real(0.25) * search_.skin * search_.skin) search_.due = true;
 }
 

@@ -33,6 +33,7 @@ void Simulation<Real, Exec, HasSQ>::check_guard() {
   g.overlap_ratio = report_.max_overlap_ratio;
   g.wall_overlap_ratio = report_.max_wall_overlap_ratio;
   guard_offenders(trip, limit, worst);
+  if (distributed()) gather_offenders(worst >= 0);
 }
 
 // The ids of the offenders: the worst particle, then up to 7 more with a non-finite or too-large

@@ -175,7 +175,13 @@ void Simulation<Real, Exec, HasSQ>::add_particle(int species, const Vec3<double>
   add.omega = {omega.x, omega.y, omega.z};
   const Quat<double> qn = normalized(q);
   add.q = {qn.w, qn.x, qn.y, qn.z};
-  enter_particles(add);
+  if (distributed()) {
+    // Every rank adds it; the one whose box holds it keeps it.
+    enter_particles(keep_owned(add, next_id_, {}));
+    next_id_ += 1;
+  } else {
+    enter_particles(add);
+  }
   insertion_.inserted_per_species[std::size_t(species)] += 1;
 }
 
@@ -200,15 +206,24 @@ template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::insert_batch() {
   if (insertion_.done()) return;
   std::vector<std::array<double, 4>> existing;
-  if (p_.size > 0) {
+  if (p_.size > 0 && !distributed()) {
     auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.x);
     auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.species);
     existing.reserve(p_.size);
     for (std::size_t i = 0; i < p_.size; ++i)
       existing.push_back({double(hx(i, 0)), double(hx(i, 1)), double(hx(i, 2)), tables_.species[hs(i)].radius});
   }
-  const NewParticles batch = insertion_.next_batch(scene_, tables_, existing);
-  enter_particles(batch);
+  if (distributed()) {
+    // Every rank draws the whole batch against every rank's particles and keeps its own.
+    existing = all_positions();
+    const NewParticles all = insertion_.next_batch(scene_, tables_, existing);
+    const std::int64_t first = next_id_;
+    enter_particles(keep_owned(all, first, existing));
+    next_id_ = first + std::int64_t(all.size());
+  } else {
+    const NewParticles batch = insertion_.next_batch(scene_, tables_, existing);
+    enter_particles(batch);
+  }
   report_.short_batches = insertion_.short_batches;
   report_.inserted = insertion_.inserted;
   report_.to_insert = insertion_.total;
@@ -225,7 +240,15 @@ void Simulation<Real, Exec, HasSQ>::setup() {
     compute_forces(false);
     return;
   }
-  if (!scene_.particles.empty()) enter_particles(given_particles(scene_, tables_));
+  if (!scene_.particles.empty()) {
+    const NewParticles given = given_particles(scene_, tables_);
+    if (distributed()) {
+      enter_particles(keep_owned(given, next_id_, {}));
+      next_id_ += std::int64_t(given.size());
+    } else {
+      enter_particles(given);
+    }
+  }
   insert_batch();
   rebuild();
   compute_forces(false);
@@ -240,6 +263,7 @@ void Simulation<Real, Exec, HasSQ>::step() {
   // The rebuild test was made at the end of the previous step (or by insertion, restore, an
   // overflowing contact pool); code that moves particles by hand between steps calls force_rebuild().
   if (search_.due) rebuild();
+  else if (distributed()) exchange_ghosts();
   pair_forces();
   wall_forces_and_close_kick(true);
   ++step_;
@@ -282,6 +306,7 @@ void Simulation<Real, Exec, HasSQ>::wrap_periodic(int n) {
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::rebuild() {
   if (batch_.enabled()) { rebuild_members(); return; }
+  if (distributed()) { rebuild_ranks(); return; }
   const int n = int(p_.size);
   wrap_periodic(n);
   bin_particles(p_.x, n, search_.cell_size, search_.domain, search_.grid);
@@ -325,8 +350,14 @@ EnergyReport Simulation<Real, Exec, HasSQ>::energy() const {
 
 template <class Real, class Exec, bool HasSQ>
 HostParticles Simulation<Real, Exec, HasSQ>::host_particles() const {
+  if (distributed()) return gather_particles();
+  return host_rows(p_.size);
+}
+
+// The first n rows of the store on the host.
+template <class Real, class Exec, bool HasSQ>
+HostParticles Simulation<Real, Exec, HasSQ>::host_rows(std::size_t n) const {
   HostParticles h;
-  const std::size_t n = p_.size;
   h.allocate(n);
   auto x = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.x);
   auto v = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.v);

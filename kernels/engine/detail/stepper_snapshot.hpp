@@ -27,8 +27,9 @@ inline void emit_history(HostContactHistory& h, std::int64_t owner, std::int64_t
 using HistoryLookup = std::map<std::pair<std::int64_t, std::int64_t>, std::size_t>;
 }  // namespace detail
 
+// The clock, the counters and the insertion's state: the same on every rank.
 template <class Real, class Exec, bool HasSQ>
-RunState Simulation<Real, Exec, HasSQ>::state() const {
+RunState Simulation<Real, Exec, HasSQ>::clock_state() const {
   RunState s;
   s.step = step_;
   s.time = time_;
@@ -38,9 +39,16 @@ RunState Simulation<Real, Exec, HasSQ>::state() const {
   s.inserted_per_species = insertion_.inserted_per_species;
   s.rng_state = insertion_.rng.state;
   s.newton_fallbacks = report_.newton_fallbacks;
-  s.particles = host_particles();
   s.scene_text = scene_.source_text;
   s.precision = sizeof(Real) == 8 ? "double" : "float";
+  return s;
+}
+
+template <class Real, class Exec, bool HasSQ>
+RunState Simulation<Real, Exec, HasSQ>::state() const {
+  if (distributed()) return gather_state();
+  RunState s = clock_state();
+  s.particles = host_particles();
   const std::size_t n = p_.size;
   auto xb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.x_build);
   auto f = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.f);
@@ -72,53 +80,18 @@ RunState Simulation<Real, Exec, HasSQ>::state() const {
 // Pair state in owner-row order (list 0, 1, 2 for each owner), as the lists hold it.
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::export_pair_history(const std::vector<std::int64_t>& ids, HostContactHistory& out) const {
-  struct HostList {
-    Kokkos::View<int*, Kokkos::HostSpace> off, nb;
-  };
-  const auto& lists = search_.lists;
-  HostList hl[kTypes];
-  for (int ty = 0; ty < kTypes; ++ty) {
-    if (lists[ty].n == 0) continue;
-    hl[ty].off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), lists[ty].offsets);
-    hl[ty].nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), lists[ty].neighbors);
-  }
-  typename Kokkos::View<Real* [3], mem>::HostMirror hs[2];
-  for (int ty = 0; ty < (HasSQ ? 2 : 1); ++ty)
-    if (lists[ty].n > 0) hs[ty] = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.spring[ty].values);
-  typename Kokkos::View<float* [1], mem>::HostMirror hg;
-  typename Kokkos::View<int*, mem>::HostMirror hslot;
-  typename Kokkos::View<Real**, mem>::HostMirror hpool;
-  if constexpr (HasSQ) {
-    if (lists[2].n > 0) {
-      hg = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.gap.values);
-      hslot = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.pool.slot);
-      hpool = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), search_.pool.values);
-    }
-  }
-  const std::size_t width = std::size_t(history_width());
-  std::vector<double> vals(width);
-  const int nl = lists[0].n;
-  for (int i = 0; i < nl; ++i)
-    for (int ty = 0; ty < kTypes; ++ty) {
-      if (lists[ty].n == 0) continue;
-      for (int k = hl[ty].off(i); k < hl[ty].off(i + 1); ++k) {
-        std::fill(vals.begin(), vals.end(), 0.0);
-        if (ty < 2) {
-          for (int c = 0; c < 3; ++c) vals[c] = double(hs[ty](k, c));
-        } else if constexpr (HasSQ) {
-          const int sl = hslot(k);
-          const bool compact = search_.pool.width == kSqCompactWidth;
-          if (sl >= 0 && sl < int(hpool.extent(0)))
-            for (int c = 0; c < int(hpool.extent(1)); ++c) vals[std::size_t(sq_history_column(c, compact))] = double(hpool(sl, c));
-          vals[kSqGapSlot] = double(hg(k, 0));
-        }
-        detail::emit_history(out, ids[std::size_t(i)], ids[std::size_t(hl[ty].nb(k))], vals);
-      }
-    }
+  visit_pair_history([&](int i, int j, const std::vector<double>& vals, bool) { detail::emit_history(out, ids[std::size_t(i)], ids[std::size_t(j)], vals); });
 }
 
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::restore(const RunState& s) {
+  if (distributed()) restore_ranks(s);
+  else restore_local(s);
+}
+
+// The state onto this rank's store, its rows as given (on several ranks: owned, then ghosts).
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::restore_local(const RunState& s) {
   const std::size_t n = s.particles.n;
   // A narrower history is an earlier layout whose trailing values are caches (zero = none).
   if (s.history.width != 0 && (s.history.width > kHistoryWidth || s.history.width < 3))
