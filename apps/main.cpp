@@ -2,7 +2,10 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <exception>
+#include <thread>
 #include <string>
 
 #include "apps/commands.hpp"
@@ -85,7 +88,14 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   int rc = 0;
   try {
-    tumbler::initialize_kokkos(threads);
+    const int ranks = tumbler::world()->size();
+    if (ranks > 1 && threads <= 0 && std::getenv("OMP_NUM_THREADS") == nullptr) {
+      // The ranks on this node share its cores: each takes its share of the OpenMP threads.
+      const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+      const int on_node = local != nullptr ? std::max(1, std::atoi(local)) : ranks;
+      threads = std::max(1, int(std::thread::hardware_concurrency()) / on_node);
+    }
+    tumbler::initialize_kokkos(threads, ranks > 1);
     if (*info) rc = tumbler::app::cmd_info();
     else if (*run) rc = tumbler::app::cmd_run(ro);
     else if (*check) rc = tumbler::app::cmd_check(check_scene, check_backend, sample, check_ranks);

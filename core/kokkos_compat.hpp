@@ -31,17 +31,20 @@ inline constexpr T pi_v = T(3.141592653589793238462643383279502884L);
 
 // Kokkos 3.4 has InitArguments, 4.x InitializationSettings.
 // threads <= 0 leaves the choice to Kokkos (environment: OMP_NUM_THREADS / KOKKOS_NUM_THREADS).
-inline void initialize_kokkos(int threads) {
+// quiet: no Kokkos warnings (a rank of an MPI run: every rank would print them).
+inline void initialize_kokkos(int threads, bool quiet = false) {
   if (Kokkos::is_initialized()) return;
   // Without a binding policy Kokkos prints a warning on every start; leave the user's choice.
   setenv("OMP_PROC_BIND", "false", 0);
 #if KOKKOS_VERSION >= 30700
   Kokkos::InitializationSettings s;
   if (threads > 0) s.set_num_threads(threads);
+  if (quiet) s.set_disable_warnings(true);
   Kokkos::initialize(s);
 #else
   Kokkos::InitArguments a;
   a.num_threads = threads > 0 ? threads : -1;
+  a.disable_warnings = quiet;
   Kokkos::initialize(a);
 #endif
 }

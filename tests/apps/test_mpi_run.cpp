@@ -115,7 +115,7 @@ TEST(MpiRun, CheckpointOfTwoRanksResumesOnThreeAndOnOne) {
   ASSERT_EQ(on1.rc, 0) << on1.out;
   for (const char* r : {"a", "b"}) {
     const RunState end = io::read_checkpoint((d / r / "checkpoint.h5").string());
-    EXPECT_NEAR(end.time, 0.8, 1e-9) << r;
+    EXPECT_NEAR(end.time, 0.8, 4.5e-5) << r;  // the end time to the nearest step
     EXPECT_EQ(end.particles.n, 300u) << r;
     expect_every_id_once(d / r / "trajectory.h5", 300);
   }
@@ -191,7 +191,7 @@ TEST(MpiRun, KilledRankEndsTheRunAndItsCheckpointResumes) {
   const test::Result r = mpirun(2, "run " + s + " --out " + (d / "o").string() + " --resume " + (d / "o" / "checkpoint.h5").string() + " -b serial -q");
   ASSERT_EQ(r.rc, 0) << r.out;
   const RunState end = io::read_checkpoint((d / "o" / "checkpoint.h5").string());
-  EXPECT_NEAR(end.time, 1.0, 1e-9);
+  EXPECT_NEAR(end.time, 1.0, 4.5e-5);
   EXPECT_EQ(end.particles.n, 300u);
   fs::remove_all(d);
 }
