@@ -29,6 +29,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "core/comm.hpp"
 #include "core/error.hpp"
 #include "core/kokkos_compat.hpp"
 #include "io/checkpoint.hpp"
@@ -141,7 +142,10 @@ int main(int argc, char** argv) {
     else if (a == "--solve-lanes") solve_lanes = std::atoi(next().c_str());
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
-  tumbler::initialize_kokkos(-1);
+  // Under mpirun: the scene divided among the ranks (kernels/engine/detail/stepper_ranks.hpp).
+  if (tumbler::launcher_ranks() > 1) tumbler::mpi_start(&argc, &argv);
+  const auto comm = tumbler::world();
+  tumbler::initialize_kokkos(comm->size() > 1 && std::getenv("OMP_NUM_THREADS") == nullptr ? 1 : -1, comm->size() > 1);
   int rc = 0;
   try {
     tumbler::Scene s = tumbler::io::load_scene(scene_path);
@@ -176,7 +180,7 @@ int main(int argc, char** argv) {
       batch = tumbler::make_batch_engine(std::vector<tumbler::Scene>(std::size_t(members), s), backend);
       batch->restore(std::vector<const tumbler::RunState*>(std::size_t(members), &start));
     } else {
-      e = tumbler::make_engine(s, backend);
+      e = tumbler::make_engine(s, backend, comm->size() > 1 ? comm : nullptr);
       if (resume.empty()) {
         e->setup();
         e->advance(settle);
@@ -188,33 +192,55 @@ int main(int argc, char** argv) {
     const auto report = [&]() -> const tumbler::StepReport& { return batch ? batch->report() : e->report(); };
     const auto size = [&] { return batch ? batch->size() : e->size(); };
     const auto rb = report().rebuilds;
+    const tumbler::RankTraffic traffic0 = e ? e->ranks().traffic : tumbler::RankTraffic{};
+    comm->barrier();
     const auto t0 = std::chrono::steady_clock::now();
     if (batch) batch->advance(steps);
     else e->advance(steps);
     Kokkos::fence();
+    comm->barrier();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // Ranks: the time in messages and reductions, the slowest rank's; bytes and ghosts summed.
+    double comm_s[4] = {0, 0, 0, 0}, sums[3] = {0, 0, 0};
+    int ranks = comm->size();
+    if (e) {
+      const tumbler::RankReport rr = e->ranks();
+      comm_s[0] = rr.traffic.message_seconds - traffic0.message_seconds;
+      comm_s[1] = rr.traffic.pack_seconds - traffic0.pack_seconds;
+      comm_s[2] = rr.traffic.reduce_seconds - traffic0.reduce_seconds;
+      comm_s[3] = rr.traffic.rebuild_seconds - traffic0.rebuild_seconds;
+      sums[0] = rr.traffic.bytes_sent - traffic0.bytes_sent;
+      sums[1] = double(rr.ghosts);
+      sums[2] = double(rr.owned);
+    }
+    comm->max(comm_s, 4);
+    comm->sum(sums, 3);
     if (!resume.empty() && !save.empty() && e) tumbler::io::write_checkpoint(save, e->state());
     const auto& r = report();
     const double rate = double(steps) * double(size()) / wall;
     const std::string backend_name = batch ? batch->backend() : e->backend();
     const std::string precision_name = batch ? batch->precision() : e->precision();
     const std::string accumulation_name = batch ? batch->accumulation() : e->accumulation();
-    std::printf(
+    if (comm->rank() == 0) std::printf(
         "{\"scene\": \"%s\", \"members\": %d, \"particles\": %zu, \"backend\": \"%s\", \"threads\": %d, \"precision\": \"%s\", "
         "\"accumulation\": \"%s\", \"pair_policy\": \"%s\", \"team_size\": %d, \"vector_length\": %d, \"solve_lanes\": %d, \"steps\": %ld, \"seconds\": %.4f, \"particle_steps_per_s\": %.4g, \"contacts\": %d, "
         "\"wall_contacts\": %d, \"rebuilds\": %lld, \"neighbor_pairs\": %lld, \"newton_solves\": %lld, \"newton_iterations\": %lld, "
         "\"newton_fallbacks\": %lld, \"memory_bytes_per_particle\": %.0f, \"device_memory_bytes_per_particle\": %.0f, "
-        "\"engine_bytes_per_particle\": %.0f}\n",
+        "\"engine_bytes_per_particle\": %.0f, \"ranks\": %d, \"ghost_fraction\": %.4f, \"bytes_sent_per_step\": %.0f, "
+        "\"message_s_per_step\": %.3g, \"pack_s_per_step\": %.3g, \"reduce_s_per_step\": %.3g, \"rebuild_s_per_step\": %.3g}\n",
         scene_path.c_str(), members, size(), backend_name.c_str(), Kokkos::DefaultHostExecutionSpace().concurrency(),
         precision_name.c_str(), accumulation_name.c_str(), policy == "team" ? "team" : "range", team_size, vector_length, solve_lanes, steps, wall, rate, r.contacts, r.wall_contacts,
         (long long)(r.rebuilds - rb), (long long)r.neighbor_pairs, (long long)r.newton_solves, (long long)r.newton_iterations,
         (long long)r.newton_fallbacks, (max_rss_bytes() - rss0) / double(std::max<std::size_t>(size(), 1)),
         (device_used_bytes() - dev0) / double(std::max<std::size_t>(size(), 1)),
-        count_allocations ? double(allocations().peak()) / double(std::max<std::size_t>(size(), 1)) : -1.0);
+        count_allocations ? double(allocations().peak()) / double(std::max<std::size_t>(size(), 1)) : -1.0, ranks,
+        sums[2] > 0 ? sums[1] / sums[2] : 0.0, sums[0] / double(steps), comm_s[0] / double(steps), comm_s[1] / double(steps),
+        comm_s[2] / double(steps), comm_s[3] / double(steps));
   } catch (const std::exception& ex) {
     std::fprintf(stderr, "bench_drum: error: %s\n", ex.what());
     rc = 1;
   }
   Kokkos::finalize();
+  tumbler::mpi_stop();
   return rc;
 }
