@@ -49,7 +49,11 @@ void print_decompositions(const Engine& engine, const std::vector<int>& ranks) {
     xyz.insert(xyz.end(), {h.x(i, 0), h.x(i, 1), h.x(i, 2)});
     w.push_back(engine.tables().species[std::size_t(h.species(i))].shape == kSuperquadric ? kSuperquadricWeight : 1.0);
   }
-  const double halo = engine.cell_size();
+  // A particle is another rank's ghost within r + r_max + skin of that rank's box (stepper_ranks.hpp).
+  double r_max = 0;
+  for (const auto& sp : engine.tables().species) r_max = std::max(r_max, sp.radius);
+  const auto reach = [&](std::size_t i) { return engine.tables().species[std::size_t(h.species(i))].radius + r_max + engine.skin(); };
+  const double halo = 2 * r_max + engine.skin();
   for (int p : ranks) {
     if (p < 2) continue;
     const Decomposition d = bisect(xyz, w, p);
@@ -60,7 +64,7 @@ void print_decompositions(const Engine& engine, const std::vector<int>& ranks) {
       owned[std::size_t(o)] += 1;
       load[std::size_t(o)] += w[i];
       for (int r = 0; r < p; ++r)
-        if (r != o && d.boxes[std::size_t(r)].distance(x) < halo) ghosts[std::size_t(r)] += 1;
+        if (r != o && d.boxes[std::size_t(r)].distance(x) < reach(i)) ghosts[std::size_t(r)] += 1;
     }
     double worst = 0, sum_g = 0, sum_o = 0;
     for (int r = 0; r < p; ++r) {
@@ -69,7 +73,7 @@ void print_decompositions(const Engine& engine, const std::vector<int>& ranks) {
       sum_o += owned[std::size_t(r)];
     }
     fmt::print("  on {} ranks (mpirun -np {}): cuts {}; ghosts {:.1f}% of the owned particles on average, {:.1f}% on the rank with most "
-               "(halo {:.4g} m, at set-up); load imbalance {:.1f}%\n",
+               "(halo up to {:.4g} m, at set-up); load imbalance {:.1f}%\n",
                p, p, d.describe(), 100 * sum_g / std::max(sum_o, 1.0), 100 * worst, halo, 100 * imbalance(load));
   }
 }

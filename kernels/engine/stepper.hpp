@@ -170,6 +170,7 @@ class Simulation {
   RunState clock_state() const;
   HostParticles host_rows(std::size_t n) const;
   double particle_weight(int species) const;
+  double ghost_reach(int species) const;
   bool reports_pair(int row, int partner, const std::int64_t* ids) const;
   template <class Fn>
   void visit_pair_history(Fn&& fn) const;

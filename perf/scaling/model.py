@@ -81,7 +81,8 @@ def bisect(p, w, parts):
 
 
 def ghosts(p, boxes, halo):
-    """Per rank: owned particles, ghosts (others' particles within `halo` of its box), neighbours."""
+    """Per rank: owned particles, ghosts (others' particles within their reach `halo` (one per
+    particle: r + r_max + skin, as the engine) of its box), neighbours."""
     P = len(boxes)
     owner = np.zeros(len(p), dtype=int)
     for r, (lo, hi) in enumerate(boxes):
@@ -123,6 +124,9 @@ def main():
     ap.add_argument("--large-mass-fraction", type=float, default=0.5)
     ap.add_argument("--packing", type=float, default=0.6)
     ap.add_argument("--skin", type=float, default=None, help="neighbour skin (m); default 0.2 r_small as the engine")
+    ap.add_argument("--bound-small", type=float, default=None, help="bounding radius of the small particles (m; default r_small: "
+                    "spheres); for non-spheres r_small/r_large are then volume-equivalent radii")
+    ap.add_argument("--bound-large", type=float, default=None, help="bounding radius of the large particles (m; default r_large)")
     ap.add_argument("--rate", type=float, required=True, help="particle-steps/s on one core (measured)")
     ap.add_argument("--kappa", type=float, default=1.0, help="cost of a ghost over an owned particle (measured)")
     ap.add_argument("--weight", type=float, default=1.0, help="RCB weight of a particle (6 for a superquadric; uniform beds: any)")
@@ -137,7 +141,10 @@ def main():
     a = ap.parse_args()
     rng = np.random.default_rng(a.seed)
     skin = a.skin if a.skin is not None else 0.2 * a.r_small
-    halo = 2 * a.r_large + skin
+    r_big = a.bound_large if a.bound_large is not None else a.r_large
+    r_sml = a.bound_small if a.bound_small is not None else a.r_small
+    halo = 2 * r_big + skin
+    reach = lambda large: np.where(large, 2 * r_big + skin, r_sml + r_big + skin)
     ranks = [int(x) for x in a.ranks.split(",")]
     rows = []
     # Strong scaling: the scene's N on P ranks.
@@ -146,7 +153,7 @@ def main():
     t1 = None
     for P in ranks:
         boxes = bisect(p, w, P)
-        owned, gh, nb, pairs = ghosts(p, boxes, halo)
+        owned, gh, nb, pairs = ghosts(p, boxes, reach(large))
         busiest = int(np.argmax(owned + a.kappa * gh))
         g = gh[busiest] / max(owned[busiest], 1)
         per_nb = gh[busiest] / max(nb[busiest], 1)
@@ -163,7 +170,7 @@ def main():
         L = a.weak_slab * P
         p, large, _ = bed_points(n_slab * P, a.radius, L, a.r_small, a.r_large, a.large_mass_fraction, a.packing, rng)
         boxes = bisect(p, np.full(len(p), a.weight), P)
-        owned, gh, nb, pairs = ghosts(p, boxes, halo)
+        owned, gh, nb, pairs = ghosts(p, boxes, reach(large))
         busiest = int(np.argmax(owned + a.kappa * gh))
         g = gh[busiest] / max(owned[busiest], 1)
         per_nb = gh[busiest] / max(nb[busiest], 1)
@@ -175,12 +182,12 @@ def main():
                      "efficiency": t1 / t["total"]})
     for r in rows:
         print(json.dumps(r))
-    print(f"\n{a.name}: bed depth {depth * 1000:.1f} mm, halo {halo * 1000:.2f} mm, {a.rate:.3g} particle-steps/s a core, kappa {a.kappa}")
-    print("| scaling | ranks | particles | per rank | ghosts / owned (busiest) | step (ms) | comm share | efficiency |")
+    print(f"\n{a.name}: bed depth {depth * 1000:.1f} mm, halo up to {halo * 1000:.2f} mm, {a.rate:.3g} particle-steps/s a core, kappa {a.kappa}")
+    print("| scaling | ranks | particles | per rank | ghosts / owned (busiest; mean) | step (ms) | comm share | efficiency |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
         comm = sum(r["parts"][k] for k in ("messages", "reductions", "rebuilds")) / r["step_s"]
-        print(f"| {r['scaling']} | {r['ranks']} | {r['particles']} | {r['per_rank']} | {100 * r['ghost_fraction_busiest']:.1f}% | "
+        print(f"| {r['scaling']} | {r['ranks']} | {r['particles']} | {r['per_rank']} | {100 * r['ghost_fraction_busiest']:.1f}%; {100 * r['ghost_fraction_mean']:.1f}% | "
               f"{1000 * r['step_s']:.3f} | {100 * comm:.1f}% | {100 * r['efficiency']:.0f}% |")
 
 

@@ -1,8 +1,8 @@
 // A run divided among ranks (core/comm.hpp; included from kernels/engine/stepper.hpp).
 //
 // Each rank owns the particles in its box of the decomposition (decomposition.hpp) and holds, after
-// them, copies of the other ranks' particles within one cell edge (2 r_max + skin) of its box:
-// its ghosts, rows [owned, owned + ghosts). Every pair within the list range that has an owned
+// them, copies of the other ranks' particles that a pair list could join to one of its own (within
+// r + r_max + skin of its box, r the particle's bounding radius): its ghosts, rows [owned, owned + ghosts). Every pair within the list range that has an owned
 // particle is listed on the rank that owns it; a pair of two ghosts is not listed. A pair across
 // a boundary is so listed on both ranks and evaluated on both, each rank keeping its own
 // particle's share: no reverse exchange, and the same inputs give the same force on both sides.
@@ -45,6 +45,13 @@ void Simulation<Real, Exec, HasSQ>::set_comm(std::shared_ptr<const Comm> c) {
   if (batch_.enabled()) throw Error("ranks", "a batch of ensemble members runs on one rank", "tumbler run --batch without mpirun");
   if (search_.domain.any_periodic())
     throw Error("ranks", "periodic boxes are not divided among ranks", "an open domain (every drum and wall scene), or one rank");
+}
+
+// How far from a rank's box a particle of this species may be and still be listed with one of
+// the box's particles: its bounding radius, the largest one and the skin.
+template <class Real, class Exec, bool HasSQ>
+double Simulation<Real, Exec, HasSQ>::ghost_reach(int species) const {
+  return tables_.species[std::size_t(species)].radius + double(dev_.max_bounding_radius) + double(search_.skin);
 }
 
 template <class Real, class Exec, bool HasSQ>
@@ -419,14 +426,14 @@ void Simulation<Real, Exec, HasSQ>::rebuild_ranks() {
   } else {
     refresh();
   }
-  // The ghosts: every owned particle within a cell edge of another rank's box goes to it.
-  const double halo = double(search_.cell_size);
+  // The ghosts: every owned particle j within r_j + r_max + skin of another rank's box goes to it
+  // (the farthest it can be from a particle of that box and still be listed with it).
   std::vector<std::vector<int>> rows(static_cast<std::size_t>(P));
   std::vector<std::vector<double>> send_g(static_cast<std::size_t>(P)), recv_g;
   for (int i = 0; i < n_own; ++i) {
     const double xi[3] = {double(hx(i, 0)), double(hx(i, 1)), double(hx(i, 2))};
     for (int r = 0; r < P; ++r) {
-      if (r == me || decomp_.boxes[std::size_t(r)].distance(xi) >= halo) continue;
+      if (r == me || decomp_.boxes[std::size_t(r)].distance(xi) >= ghost_reach(hs(i))) continue;
       rows[std::size_t(r)].push_back(i);
       auto& b = send_g[std::size_t(r)];
       b.push_back(double(hid(i)));
@@ -719,7 +726,6 @@ void Simulation<Real, Exec, HasSQ>::restore_ranks(const RunState& s) {
     decomp_ = bisect(s.build_positions, w, P);
     rebalances_ += 1;
   }
-  const double halo = double(search_.cell_size);
   std::vector<std::size_t> own;
   std::vector<std::vector<std::size_t>> from(static_cast<std::size_t>(P));
   std::vector<std::vector<int>> rows(static_cast<std::size_t>(P));
@@ -731,12 +737,12 @@ void Simulation<Real, Exec, HasSQ>::restore_ranks(const RunState& s) {
   }
   for (std::size_t k = 0; k < n; ++k) {
     const double* xb = &s.build_positions[3 * k];
-    if (owner[k] != me && decomp_.boxes[std::size_t(me)].distance(xb) < halo) from[std::size_t(owner[k])].push_back(k);
+    if (owner[k] != me && decomp_.boxes[std::size_t(me)].distance(xb) < ghost_reach(s.particles.species(k))) from[std::size_t(owner[k])].push_back(k);
   }
   for (std::size_t a = 0; a < own.size(); ++a) {
     const double* xb = &s.build_positions[3 * own[a]];
     for (int r = 0; r < P; ++r)
-      if (r != me && decomp_.boxes[std::size_t(r)].distance(xb) < halo) rows[std::size_t(r)].push_back(int(a));
+      if (r != me && decomp_.boxes[std::size_t(r)].distance(xb) < ghost_reach(s.particles.species(own[a]))) rows[std::size_t(r)].push_back(int(a));
   }
   std::vector<std::size_t> pick = own;
   for (const auto& f : from) pick.insert(pick.end(), f.begin(), f.end());
