@@ -9,6 +9,8 @@
 namespace tumbler::app {
 
 int cmd_info() {
+  // Under mpirun the first rank speaks for all.
+  if (world()->rank() != 0) return 0;
   fmt::print("tumbler {}\n", TUMBLER_VERSION);
   fmt::print("Kokkos {}\n", kokkos_version_string());
   std::string backends;

@@ -2,7 +2,7 @@
 // tests/apps/compare_drum.toml on 1, 2 and 4 ranks writes one trajectory each that `tumbler
 // compare` finds consistent; a run stopped on 2 ranks resumes on 3 and on 1; an unstable run on 3
 // ranks stops every rank with exit 3 and one report; a rank killed with SIGKILL takes the run
-// down, and its last checkpoint resumes on 2 ranks.
+// down, and its last checkpoint resumes on 2 ranks; Ctrl-C stops every rank with one checkpoint.
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -92,6 +92,15 @@ TEST(MpiRun, DrumOnOneTwoAndFourRanksAgrees) {
     ls << log.rdbuf();
     EXPECT_NE(ls.str().find("ranks: " + std::to_string(p) + " ranks"), std::string::npos) << ls.str();
     expect_every_id_once(out / "trajectory.h5", 300);
+    // Insertion places the same particles with the same ids on any rank count: the first frame
+    // (after the first batch) is the one-rank run's, bit for bit.
+    {
+      const io::TrajectoryFrame a = io::open_trajectory((d / "r1" / "trajectory.h5").string()).read_frame(0);
+      const io::TrajectoryFrame b = io::open_trajectory((out / "trajectory.h5").string()).read_frame(0);
+      ASSERT_EQ(a.id, b.id);
+      EXPECT_EQ(a.position, b.position);
+      EXPECT_EQ(a.species, b.species);
+    }
     const test::Result c = test::run_tumbler("compare " + (d / "r1").string() + " " + out.string());
     EXPECT_EQ(c.rc, 0) << c.out;
   }
@@ -193,6 +202,56 @@ TEST(MpiRun, KilledRankEndsTheRunAndItsCheckpointResumes) {
   const RunState end = io::read_checkpoint((d / "o" / "checkpoint.h5").string());
   EXPECT_NEAR(end.time, 1.0, 4.5e-5);
   EXPECT_EQ(end.particles.n, 300u);
+  fs::remove_all(d);
+}
+
+// Ctrl-C on mpirun (which passes it on to the ranks as SIGTERM): every rank stops at the same
+// step, one checkpoint and one message are written, and the run resumes to its end.
+TEST(MpiRun, InterruptStopsEveryRankWithOneCheckpoint) {
+  NEEDS_MPI();
+  const fs::path d = test::fresh_dir("mpi", "interrupt");
+  const std::string s = scene_with(d, "drum.toml", 8.0, 4.5e-5, 4.0);
+  const std::string cmd = "exec env " + kMpi.substr(0, kMpi.find(TUMBLER_MPIEXEC)) + TUMBLER_MPIEXEC + " -n 2 " + TUMBLER_EXE + " run " + s +
+                          " --out " + (d / "o").string() + " -b serial -q > " + (d / "mpirun.txt").string() + " 2>&1";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  ASSERT_GT(pid, 0);
+  // Once the run is under way (its first frames written), Ctrl-C, before the first periodic
+  // checkpoint (t = 4 s): the checkpoint is the stop's.
+  const auto t0 = std::chrono::steady_clock::now();
+  bool going = false;
+  while (!going && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    going = fs::exists(d / "o" / "trajectory.h5") && fs::file_size(d / "o" / "trajectory.h5") > 200000;
+  }
+  ASSERT_TRUE(going);
+  kill(pid, SIGINT);
+  int status = 0;
+  bool ended = false;
+  for (int k = 0; k < 600 && !ended; ++k) {
+    ended = waitpid(pid, &status, WNOHANG) == pid;
+    if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (!ended) { kill(pid, SIGKILL); waitpid(pid, &status, 0); }
+  ASSERT_TRUE(ended) << "the ranks did not stop within 60 s of Ctrl-C";
+  std::ifstream txt(d / "mpirun.txt");
+  std::stringstream ts;
+  ts << txt.rdbuf();
+  std::size_t says = 0;
+  for (std::size_t at = ts.str().find("checkpoint written"); at != std::string::npos; at = ts.str().find("checkpoint written", at + 1)) ++says;
+  EXPECT_EQ(says, 1u) << ts.str();
+  const RunState at_stop = io::read_checkpoint((d / "o" / "checkpoint.h5").string());
+  EXPECT_GT(at_stop.time, 0.0);
+  EXPECT_LT(at_stop.time, 4.0);
+  EXPECT_EQ(at_stop.particles.n, 300u);
+  // Resumed on one rank, to a nearer end (the scene unchanged but its end time).
+  const std::string nearer = scene_with(d, "drum.toml", at_stop.time + 0.3, 4.5e-5, 4.0);
+  const test::Result r = test::run_tumbler("run " + nearer + " --out " + (d / "o").string() + " --resume " + (d / "o" / "checkpoint.h5").string() + " -b serial -q");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NEAR(io::read_checkpoint((d / "o" / "checkpoint.h5").string()).time, at_stop.time + 0.3, 4.5e-5);
   fs::remove_all(d);
 }
 
