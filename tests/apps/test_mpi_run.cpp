@@ -75,14 +75,20 @@ void expect_every_id_once(const fs::path& traj, std::size_t n) {
   }
 }
 
-TEST(MpiRun, DrumOnOneTwoAndFourRanksAgrees) {
+// On the Serial backend, and on OpenMP (one thread a rank: the ranks share two cores).
+class MpiRunBackends : public ::testing::TestWithParam<std::string> {};
+INSTANTIATE_TEST_SUITE_P(Backends, MpiRunBackends, ::testing::Values("serial", "openmp"),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+TEST_P(MpiRunBackends, DrumOnOneTwoAndFourRanksAgrees) {
   NEEDS_MPI();
-  const fs::path d = test::fresh_dir("mpi", "agree");
-  const test::Result one = test::run_tumbler("run " + kScene + " --out " + (d / "r1").string() + " -b serial -q");
+  const std::string backend = GetParam();
+  const fs::path d = test::fresh_dir("mpi", "agree_" + backend);
+  const test::Result one = test::run_tumbler("run " + kScene + " --out " + (d / "r1").string() + " -b " + backend + " -q");
   ASSERT_EQ(one.rc, 0) << one.out;
   for (int p : {2, 4}) {
     const fs::path out = d / ("r" + std::to_string(p));
-    const test::Result r = mpirun(p, "run " + kScene + " --out " + out.string() + " -b serial -q");
+    const test::Result r = mpirun(p, "run " + kScene + " --out " + out.string() + " -b " + backend + " -q");
     ASSERT_EQ(r.rc, 0) << r.out;
     // One report for the run, not one per rank.
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), std::count(one.out.begin(), one.out.end(), '\n')) << r.out;
@@ -202,6 +208,43 @@ TEST(MpiRun, KilledRankEndsTheRunAndItsCheckpointResumes) {
   const RunState end = io::read_checkpoint((d / "o" / "checkpoint.h5").string());
   EXPECT_NEAR(end.time, 1.0, 4.5e-5);
   EXPECT_EQ(end.particles.n, 300u);
+  fs::remove_all(d);
+}
+
+// A bed given by [initial_state] (the last frame of a one-rank pour) restarts on 2 ranks as on
+// one: the same first frame, then round-off (measured 3e-14 m after 0.1 s, 6e-11 m after 0.3 s,
+// in a 4 cm drum of 2.5 mm beads).
+TEST(MpiRun, InitialStateRestartsOnTwoRanksAsOnOne) {
+  NEEDS_MPI();
+  const fs::path d = test::fresh_dir("mpi", "initial");
+  const test::Result pour = test::run_tumbler("run " + kScene + " --out " + (d / "pour").string() + " -b serial -q");
+  ASSERT_EQ(pour.rc, 0) << pour.out;
+  std::ifstream in(kScene);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string s = std::regex_replace(ss.str(), std::regex("\\[insertion\\]\nregion = [^\n]*\ntotal_count = 300\n"),
+                                     "[initial_state]\nfile = \"" + (d / "pour" / "trajectory.h5").string() + "\"\n");
+  s = std::regex_replace(s, std::regex("end_time = 1.4"), "end_time = 0.1");
+  s = std::regex_replace(s, std::regex("mass_fraction = 0.5\n"), "");
+  ASSERT_NE(s.find("[initial_state]"), std::string::npos);
+  std::ofstream(d / "restart.toml") << s;
+  const std::string scene = (d / "restart.toml").string();
+  const test::Result one = test::run_tumbler("run " + scene + " --out " + (d / "r1").string() + " -b serial -q");
+  ASSERT_EQ(one.rc, 0) << one.out;
+  const test::Result two = mpirun(2, "run " + scene + " --out " + (d / "r2").string() + " -b serial -q");
+  ASSERT_EQ(two.rc, 0) << two.out;
+  const io::Trajectory ta = io::open_trajectory((d / "r1" / "trajectory.h5").string());
+  const io::Trajectory tb = io::open_trajectory((d / "r2" / "trajectory.h5").string());
+  ASSERT_EQ(ta.frame_count(), tb.frame_count());
+  const io::TrajectoryFrame a0 = ta.read_frame(0), b0 = tb.read_frame(0);
+  ASSERT_EQ(a0.id, b0.id);
+  EXPECT_EQ(a0.position, b0.position);
+  const io::TrajectoryFrame a = ta.read_frame(ta.frame_count() - 1), b = tb.read_frame(tb.frame_count() - 1);
+  ASSERT_EQ(a.id, b.id);
+  double gap = 0;
+  for (std::size_t i = 0; i < a.position.size(); ++i)
+    for (int c = 0; c < 3; ++c) gap = std::max(gap, std::abs(a.position[i][std::size_t(c)] - b.position[i][std::size_t(c)]));
+  EXPECT_LT(gap, 1e-11);
   fs::remove_all(d);
 }
 
