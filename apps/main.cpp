@@ -96,6 +96,10 @@ int main(int argc, char** argv) {
       threads = std::max(1, int(std::thread::hardware_concurrency()) / on_node);
     }
     tumbler::initialize_kokkos(threads, ranks > 1);
+    // Only `run` divides among ranks; the other commands run once, on the first rank.
+    if (ranks > 1 && !*run && !*info) {
+      if (tumbler::world()->rank() != 0) { Kokkos::finalize(); tumbler::mpi_stop(); return 0; }
+    }
     if (*info) rc = tumbler::app::cmd_info();
     else if (*run) rc = tumbler::app::cmd_run(ro);
     else if (*check) rc = tumbler::app::cmd_check(check_scene, check_backend, sample, check_ranks);

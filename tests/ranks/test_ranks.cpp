@@ -285,7 +285,7 @@ int main(int argc, char** argv) {
     auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
     delete listeners.Release(listeners.default_result_printer());
   }
-  tumbler::initialize_kokkos(1);
+  tumbler::initialize_kokkos(-1, tumbler::world()->size() > 1);  // OMP_NUM_THREADS (ctest: 1 a rank)
   const int rc = RUN_ALL_TESTS();
   Kokkos::finalize();
   // Every rank's verdict: a failure on any rank fails the test on all.
