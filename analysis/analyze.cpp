@@ -101,6 +101,15 @@ void choose_species_roles(RunSetup& run, const io::Trajectory& traj, const Analy
     run.masses[s] = species[s].mass;
   }
   run.roles = species_roles(run.volumes, opt.small_species, opt.large_species);
+  // The disc both species can reach: a centre comes no nearer the mantle than the smallest
+  // semi-axis (a sphere's radius).
+  if (run.roles.binary()) {
+    auto closest = [&](int s) {
+      const auto& a = species[std::size_t(s)].semi_axes;
+      return std::min({a[0], a[1], a[2]});
+    };
+    run.shared_radius = shared_reach_radius(run.drum.radius, closest(run.roles.small), closest(run.roles.large));
+  }
   if (opt.verbose && !run.roles.binary())
     fmt::print(stderr, "tumbler analyze: warning: fewer than two species; segregation measures are NaN\n");
 }
@@ -166,6 +175,25 @@ void measure_one_frame(Measures& m, const RunSetup& run, const AnalyzeOptions& o
   ser.filled_area.push_back(rs.filled_area);
   ser.filled_cells.push_back(rs.filled_cells);
   ser.gamma.push_back(rs.gamma);
+  // The floor at this frame's own cell counts, and the index and floor over the shared disc
+  // (draws seeded by the frame, so a rerun gives the same numbers).
+  RadialSegregationOptions shared = opt.radial_segregation;
+  shared.disc_radius = run.shared_radius;
+  const bool floors = binary && opt.floor_draws > 0;
+  const SegregationFloor fl = floors ? radial_segregation_floor(pos, sp, small, large, drum, gravity, opt.radial_segregation, opt.floor_draws,
+                                                                std::uint64_t(k) + 1)
+                                     : SegregationFloor{kNaN, kNaN, kNaN, 0};
+  ser.floor_mean.push_back(fl.mean);
+  ser.floor_lo.push_back(fl.lo);
+  ser.floor_hi.push_back(fl.hi);
+  const bool has_shared = binary && run.shared_radius > 0;
+  ser.shared_index.push_back(has_shared ? radial_segregation_index(pos, sp, small, large, drum, gravity, shared).index : kNaN);
+  const SegregationFloor sf = floors && has_shared
+                                  ? radial_segregation_floor(pos, sp, small, large, drum, gravity, shared, opt.floor_draws, std::uint64_t(k) + 1)
+                                  : SegregationFloor{kNaN, kNaN, kNaN, 0};
+  ser.shared_floor_mean.push_back(sf.mean);
+  ser.shared_floor_lo.push_back(sf.lo);
+  ser.shared_floor_hi.push_back(sf.hi);
 
   RadialConcentrationOptions co;
   co.annulus_width_fraction = opt.annulus_width_fraction;

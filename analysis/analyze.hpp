@@ -30,6 +30,7 @@ struct AnalyzeOptions {
   std::optional<DrumGeometry> drum;  // unset: the trajectory's /drum
   FreeSurfaceOptions free_surface;
   RadialSegregationOptions radial_segregation;
+  int floor_draws = 200;  // shuffled-label mixtures per frame for the radial index's floor (0: none)
   std::optional<LaceyOptions> lacey;  // unset: lacey_auto_cells from the first frame
   int frame_stride = 1;               // analyse every k-th frame (the last is always included)
   std::string source_dir;             // checkout holding scripts/plot_analysis.py (last place searched)

@@ -103,6 +103,14 @@ void write_measure_series(ResultsFile& h5, const RunSetup& run, const Measures& 
   h5.write("/radial_segregation/filled_area", ser.filled_area);
   h5.write("/radial_segregation/filled_cells", ser.filled_cells);
   h5.write("/radial_segregation/gamma", ser.gamma);
+  h5.write("/radial_segregation/floor_mean", ser.floor_mean);
+  h5.write("/radial_segregation/floor_lo95", ser.floor_lo);
+  h5.write("/radial_segregation/floor_hi95", ser.floor_hi);
+  h5.write("/radial_segregation/shared_index", ser.shared_index);
+  h5.write("/radial_segregation/shared_floor_mean", ser.shared_floor_mean);
+  h5.write("/radial_segregation/shared_floor_lo95", ser.shared_floor_lo);
+  h5.write("/radial_segregation/shared_floor_hi95", ser.shared_floor_hi);
+  h5.attribute("/radial_segregation", "floor_draws", std::int64_t(opt.floor_draws));
   h5.attribute("/radial_segregation", "radial_bins", std::int64_t(opt.radial_segregation.radial_bins));
   h5.attribute("/radial_segregation", "angular_bins", std::int64_t(opt.radial_segregation.angular_bins));
   h5.group("/concentration");
@@ -248,11 +256,17 @@ void write_radial_segregation_csv(const CsvFrames& cf, const AnalyzeOptions& opt
          "|n_s - gamma n_l| / (n_s + gamma n_l), gamma = N_small / N_large",
          cf.roles_line,
          fmt::format("cells: {} rings x {} sectors; filled_area = area of cells holding a small or large particle",
-                     opt.radial_segregation.radial_bins, opt.radial_segregation.angular_bins)},
-        with(CsvFrames::lead_header(), {"radial_segregation_index", "filled_area_m2", "filled_cells", "gamma"}));
+                     opt.radial_segregation.radial_bins, opt.radial_segregation.angular_bins),
+         fmt::format("floor: the index of {} random mixtures of the frame's particles (small and large labels shuffled over their "
+                     "positions): mean and central 95%; shared: the index and its floor over the disc both species' centres can "
+                     "reach (R minus the larger smallest semi-axis), its equal-area rings ending there",
+                     opt.floor_draws)},
+        with(CsvFrames::lead_header(), {"radial_segregation_index", "filled_area_m2", "filled_cells", "gamma", "floor_mean", "floor_lo95",
+                                        "floor_hi95", "shared_index", "shared_floor_mean", "shared_floor_lo95", "shared_floor_hi95"}));
   for (std::size_t i = 0; i < cf.frames(); ++i)
-    c.row(with(cf.lead(i),
-               {num(ser.radial_index[i]), num(ser.filled_area[i]), num(ser.filled_cells[i]), num(ser.gamma[i])}));
+    c.row(with(cf.lead(i), {num(ser.radial_index[i]), num(ser.filled_area[i]), num(ser.filled_cells[i]), num(ser.gamma[i]),
+                            num(ser.floor_mean[i]), num(ser.floor_lo[i]), num(ser.floor_hi[i]), num(ser.shared_index[i]),
+                            num(ser.shared_floor_mean[i]), num(ser.shared_floor_lo[i]), num(ser.shared_floor_hi[i])}));
   c.close();
 }
 

@@ -1,53 +1,122 @@
 #include "analysis/radial_segregation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "core/error.hpp"
 
 namespace tumbler::analysis {
 
-RadialSegregation radial_segregation_index(const std::vector<Vec3d>& positions,
-                                           const std::vector<std::int32_t>& species, int small_species,
-                                           int large_species, const DrumGeometry& drum, const Vec3d& gravity,
-                                           const RadialSegregationOptions& opt) {
-  if (positions.size() != species.size())
-    throw Error("radial_segregation_index", "positions and species differ in length");
+namespace {
+
+// Each small or large particle's cell (ring * nt + sector) and whether it is small; others are
+// left out, as are particles beyond a disc_radius.
+struct Cells {
+  std::vector<int> cell;
+  std::vector<char> small;
+  double R = 0;
+};
+
+Cells cells_of(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species, int small_species, int large_species,
+               const DrumGeometry& drum, const Vec3d& gravity, const RadialSegregationOptions& opt) {
+  if (positions.size() != species.size()) throw Error("radial_segregation_index", "positions and species differ in length");
   if (opt.radial_bins < 1 || opt.angular_bins < 1) throw Error("radial segregation bins", "must be >= 1");
+  if (opt.disc_radius < 0) throw Error("radial segregation disc radius", "is negative", "0 (the drum's) or a radius > 0");
   const DrumFrame frame(drum, gravity);
-  const double R = frame.drum().radius;
+  Cells c;
+  const bool disc = opt.disc_radius > 0;
+  c.R = disc ? opt.disc_radius : frame.drum().radius;
   const int nr = opt.radial_bins, nt = opt.angular_bins;
-  std::vector<double> ns(nr * nt, 0.0), nl(nr * nt, 0.0);
-  double total_s = 0, total_l = 0;
   for (std::size_t i = 0; i < positions.size(); ++i) {
     const bool is_s = species[i] == small_species, is_l = species[i] == large_species;
     if (!is_s && !is_l) continue;
     const DrumCoordinates q = frame.coordinates(positions[i]);
     // Equal-area rings: ring index floor(nr r^2 / R^2).
-    const double u = (q.x * q.x + q.y * q.y) / (R * R) * nr;
+    const double u = (q.x * q.x + q.y * q.y) / (c.R * c.R) * nr;
+    if (disc && u >= nr) continue;
     const int ir = u >= nr ? nr - 1 : static_cast<int>(u);
     double th = std::atan2(q.y, q.x);
     if (th < 0) th += 2 * M_PI;
     int it = static_cast<int>(th / (2 * M_PI) * nt);
     if (it >= nt) it = nt - 1;
-    (is_s ? ns : nl)[ir * nt + it] += 1;
-    (is_s ? total_s : total_l) += 1;
+    c.cell.push_back(ir * nt + it);
+    c.small.push_back(is_s ? 1 : 0);
+  }
+  return c;
+}
+
+// Delta of the labelled particles in their cells (scratch: per-cell counts, 2 x cells).
+RadialSegregation index_of(const std::vector<int>& cell, const std::vector<char>& small, int ncells, double R, std::vector<double>& counts) {
+  counts.assign(2 * std::size_t(ncells), 0.0);
+  double total_s = 0, total_l = 0;
+  for (std::size_t k = 0; k < cell.size(); ++k) {
+    counts[2 * std::size_t(cell[k]) + (small[k] ? 0 : 1)] += 1;
+    (small[k] ? total_s : total_l) += 1;
   }
   RadialSegregation out;
   out.index = std::numeric_limits<double>::quiet_NaN();
   if (total_s == 0 || total_l == 0) return out;
   out.gamma = total_s / total_l;
   double sum = 0;
-  for (int k = 0; k < nr * nt; ++k) {
-    const double den = ns[k] + out.gamma * nl[k];
+  for (int k = 0; k < ncells; ++k) {
+    const double ns = counts[2 * std::size_t(k)], nl = counts[2 * std::size_t(k) + 1];
+    const double den = ns + out.gamma * nl;
     if (den <= 0) continue;
-    sum += std::abs(ns[k] - out.gamma * nl[k]) / den;
+    sum += std::abs(ns - out.gamma * nl) / den;
     ++out.filled_cells;
   }
-  const double cell_area = M_PI * R * R / (nr * nt);
-  out.filled_area = out.filled_cells * cell_area;
+  out.filled_area = out.filled_cells * M_PI * R * R / ncells;
   out.index = sum / out.filled_cells;
   return out;
+}
+
+}  // namespace
+
+RadialSegregation radial_segregation_index(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species, int small_species,
+                                           int large_species, const DrumGeometry& drum, const Vec3d& gravity,
+                                           const RadialSegregationOptions& opt) {
+  const Cells c = cells_of(positions, species, small_species, large_species, drum, gravity, opt);
+  std::vector<double> counts;
+  return index_of(c.cell, c.small, opt.radial_bins * opt.angular_bins, c.R, counts);
+}
+
+SegregationFloor radial_segregation_floor(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species, int small_species,
+                                          int large_species, const DrumGeometry& drum, const Vec3d& gravity,
+                                          const RadialSegregationOptions& opt, int draws, std::uint64_t seed) {
+  if (draws < 1) throw Error("radial segregation floor draws", "is " + std::to_string(draws), ">= 1");
+  Cells c = cells_of(positions, species, small_species, large_species, drum, gravity, opt);
+  SegregationFloor f;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  f.mean = f.lo = f.hi = nan;
+  std::vector<double> values, counts;
+  std::mt19937_64 rng(seed);
+  const int ncells = opt.radial_bins * opt.angular_bins;
+  for (int d = 0; d < draws; ++d) {
+    std::shuffle(c.small.begin(), c.small.end(), rng);
+    const double v = index_of(c.cell, c.small, ncells, c.R, counts).index;
+    if (std::isfinite(v)) values.push_back(v);
+  }
+  if (values.empty()) return f;
+  std::sort(values.begin(), values.end());
+  double sum = 0;
+  for (double v : values) sum += v;
+  f.draws = int(values.size());
+  f.mean = sum / double(values.size());
+  auto quantile = [&](double q) {
+    const double at = q * double(values.size() - 1);
+    const std::size_t k = std::size_t(at);
+    const double w = at - double(k);
+    return k + 1 < values.size() ? (1 - w) * values[k] + w * values[k + 1] : values[k];
+  };
+  f.lo = quantile(0.025);
+  f.hi = quantile(0.975);
+  return f;
+}
+
+double shared_reach_radius(double drum_radius, double small_closest_approach, double large_closest_approach) {
+  return drum_radius - std::max(small_closest_approach, large_closest_approach);
 }
 
 }  // namespace tumbler::analysis

@@ -19,6 +19,11 @@ namespace tumbler::analysis {
 struct RadialSegregationOptions {
   int radial_bins = 8;    // equal-area rings
   int angular_bins = 16;  // sectors, the first starting at +e_x
+  // The disc the cells tile: the drum's (0), or a smaller one of this radius (m), whose equal-area
+  // rings then end at it and whose particles beyond it are left out. The region both species can
+  // reach (shared_reach_radius) keeps a ring that one species cannot enter for its size from
+  // reading as segregation.
+  double disc_radius = 0;
 };
 
 struct RadialSegregation {
@@ -28,10 +33,27 @@ struct RadialSegregation {
   double gamma = 0;  // N_small / N_large
 };
 
-// Particles beyond the wall (r > R) count in the outer ring.
+// Particles beyond the wall (r > R) count in the outer ring (with a disc_radius: are left out).
 RadialSegregation radial_segregation_index(const std::vector<Vec3d>& positions,
                                            const std::vector<std::int32_t>& species, int small_species,
                                            int large_species, const DrumGeometry& drum, const Vec3d& gravity,
                                            const RadialSegregationOptions& options = {});
+
+// The index of a random mixture of the same particles at the same places: the small and large
+// labels shuffled over the small and large particles' positions (the counts kept), `draws` times.
+// Its mean is the mixed state's index at this bed's own cell counts, which no finite bed goes
+// below; lo and hi bound the central 95% of the draws. A measured index is segregation only by
+// what it stands above this band.
+struct SegregationFloor {
+  double mean = 0, lo = 0, hi = 0;
+  int draws = 0;
+};
+SegregationFloor radial_segregation_floor(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
+                                          int small_species, int large_species, const DrumGeometry& drum, const Vec3d& gravity,
+                                          const RadialSegregationOptions& options = {}, int draws = 200, std::uint64_t seed = 1);
+
+// The radius within which both species' centres can lie: R minus the larger of the two species'
+// closest approach to the mantle (for a convex body, its smallest semi-axis; a sphere's radius).
+double shared_reach_radius(double drum_radius, double small_closest_approach, double large_closest_approach);
 
 }  // namespace tumbler::analysis

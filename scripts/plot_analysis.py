@@ -106,8 +106,28 @@ def main():
         line_plot(out, "angle_of_repose.png", t, ys, "time (s)", "angle of repose (deg)",
                   "Dynamic angle of repose of the free surface")
 
-        line_plot(out, "radial_segregation.png", t, [("", f["radial_segregation/index"][()])], "time (s)",
-                  "radial segregation index", "Radial segregation (eq. 4.2)")
+        rs = f["radial_segregation"]
+        if "floor_mean" in rs:
+            # The index above its random-mixture floor (mean and 95% band of shuffled labels), over
+            # the drum and over the disc both species can reach.
+            fig, ax = plt.subplots(figsize=(7, 4))
+            ax.plot(t, rs["index"][()], color="C0", label="index, whole drum")
+            ax.fill_between(t, rs["floor_lo95"][()], rs["floor_hi95"][()], color="C0", alpha=0.2, label="random mixture, 95%")
+            ax.plot(t, rs["floor_mean"][()], color="C0", ls=":", lw=1)
+            if "shared_index" in rs and np.isfinite(rs["shared_index"][()]).any():
+                ax.plot(t, rs["shared_index"][()], color="C1", label="index, disc both species reach")
+                ax.fill_between(t, rs["shared_floor_lo95"][()], rs["shared_floor_hi95"][()], color="C1", alpha=0.2)
+                ax.plot(t, rs["shared_floor_mean"][()], color="C1", ls=":", lw=1)
+            ax.set_xlabel("time (s)")
+            ax.set_ylabel("radial segregation index")
+            ax.set_title("Radial segregation (eq. 4.2) and its random-mixture floor")
+            ax.legend(fontsize=8)
+            fig.tight_layout()
+            fig.savefig(os.path.join(out, "radial_segregation.png"), dpi=110)
+            plt.close(fig)
+        else:
+            line_plot(out, "radial_segregation.png", t, [("", rs["index"][()])], "time (s)",
+                      "radial segregation index", "Radial segregation (eq. 4.2)")
 
         radii = f["concentration/radii_fraction"][()]
         cs, cl = f["concentration/small_per_area"][()], f["concentration/large_per_area"][()]

@@ -33,6 +33,7 @@ struct RunSetup {
   SpeciesRoles roles;
   double omega = 0;                     // the drum's angular velocity (rad/s), 0 without one in the trajectory
   double start = 0;                     // the time it starts turning (s)
+  double shared_radius = 0;             // the disc both species can reach (shared_reach_radius), m
   std::vector<std::int64_t> frames;     // analysed, in order
   std::vector<std::int64_t> snapshots;  // sorted, unique; the frames with a cross-section snapshot
 };
@@ -46,6 +47,10 @@ struct Series {
   std::vector<double> large_fraction, total_mass, large_mass;  // F x M
   std::vector<double> angle_all, angle_species;                // F, F x S
   std::vector<double> radial_index, filled_area, filled_cells, gamma;
+  // The random-mixture floor of the index (its mean and 95% band over shuffled labels), and the
+  // index and floor over the disc both species can reach.
+  std::vector<double> floor_mean, floor_lo, floor_hi;
+  std::vector<double> shared_index, shared_floor_mean, shared_floor_lo, shared_floor_hi;
   std::vector<double> conc_small, conc_large, conc_fraction;                     // F x K
   std::vector<double> dist_small, dist_large, dist_small_area, dist_large_area;  // F x B
   std::vector<double> lacey, lacey_sigma2, lacey_sigma0_2, lacey_sigmar_2, lacey_p, lacey_mean, lacey_cells;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <random>
 
 #include "analysis/radial_segregation.hpp"
@@ -87,4 +88,121 @@ TEST(RadialSegregation, MissingSpeciesGiveNaN) {
   std::vector<Vec3d> p{{0, 0.05, -0.01}};
   std::vector<std::int32_t> s{0};
   EXPECT_TRUE(std::isnan(radial_segregation_index(p, s, 0, 1, kDrum, kG).index));
+}
+
+// The Monte Carlo floor (labels shuffled over the positions). A random mixture reads at its own
+// floor: the index lies inside the floor's 95% band, which spans +-12% of the mean here (one
+// mixture's index scatters ~6% about it: bound 15%), and at these many-particle cells (125 small
+// per cell) the floor sits within 10% of the Poisson estimate (measured 0.0801 against 0.0798).
+TEST(RadialSegregation, RandomMixtureReadsItsMonteCarloFloor) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> z(0, kDrum.length);
+  const int nl = 4000, ns = 16000;
+  std::vector<Vec3d> p;
+  std::vector<std::int32_t> s;
+  for (int i = 0; i < ns + nl; ++i) {
+    const auto xy = synth::uniform_in_disc(rng, kDrum.radius);
+    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
+    s.push_back(i < ns ? 0 : 1);
+  }
+  std::shuffle(s.begin(), s.end(), rng);
+  const double index = radial_segregation_index(p, s, 0, 1, kDrum, kG).index;
+  const SegregationFloor f = radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 200, 9);
+  std::printf("[measured] random mixture: index %.4f, floor %.4f [%.4f, %.4f]\n", index, f.mean, f.lo, f.hi);
+  EXPECT_EQ(f.draws, 200);
+  EXPECT_GE(index, f.lo);
+  EXPECT_LE(index, f.hi);
+  EXPECT_NEAR(index, f.mean, 0.15 * f.mean);
+  const double gamma = double(ns) / nl, lambda = ns / 128.0;
+  EXPECT_NEAR(f.mean, std::sqrt(2 / M_PI) * std::sqrt(1 + gamma) / (2 * std::sqrt(lambda)), 0.1 * f.mean);
+}
+
+// Few particles per cell (the Run C case: ~11 small and ~1.4 large per cell): the Poisson
+// expression no longer holds and the Monte Carlo floor is what a mixed bed reads. Here 128 cells,
+// 1,400 small and 180 large: the floor is well above the Poisson estimate, and the mixed bed's
+// index sits in its band.
+TEST(RadialSegregation, FewPerCellFloorIsAboveThePoissonEstimate) {
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> z(0, kDrum.length);
+  const int nl = 180, ns = 1400;
+  std::vector<Vec3d> p;
+  std::vector<std::int32_t> s;
+  for (int i = 0; i < ns + nl; ++i) {
+    const auto xy = synth::uniform_in_disc(rng, kDrum.radius);
+    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
+    s.push_back(i < ns ? 0 : 1);
+  }
+  const double index = radial_segregation_index(p, s, 0, 1, kDrum, kG).index;
+  const SegregationFloor f = radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 400, 3);
+  const double poisson = std::sqrt(2 / M_PI) * std::sqrt(1 + double(ns) / nl) / (2 * std::sqrt(ns / 128.0));
+  std::printf("[measured] few per cell: index %.4f, floor %.4f [%.4f, %.4f], Poisson %.4f\n", index, f.mean, f.lo, f.hi, poisson);
+  EXPECT_GE(index, f.lo);
+  EXPECT_LE(index, f.hi);
+  EXPECT_GT(f.mean, 1.1 * poisson);
+}
+
+// A known segregated state placed by hand: in each of the 16 sectors the inner 4 of 8 rings hold
+// 12 small particles a cell (pure: each reads 1) and the outer 4 hold 8 small and 4 large. The
+// global ratio is gamma = (4 x 12 + 4 x 8) / (4 x 4) = 5, so an outer cell reads
+// |8 - 5 x 4| / (8 + 5 x 4) = 3/7 and the index is (1 + 3/7) / 2 = 0.714 to round-off, far above
+// the floor of the same particles shuffled.
+TEST(RadialSegregation, HalfPureCoreReadsItsKnownValue) {
+  const double R = kDrum.radius;
+  std::vector<Vec3d> p;
+  std::vector<std::int32_t> s;
+  const int n0 = 12, a = 8, b = 4;
+  auto put = [&](int ring, int sector, int count, std::int32_t species) {
+    for (int k = 0; k < count; ++k) {
+      const double u = (ring + (k + 0.5) / (count + 1.0)) / 8.0;  // inside the ring
+      const double r = R * std::sqrt(u), th = (sector + 0.5) * 2 * M_PI / 16;
+      p.push_back(synth::world_point(kFrame, 0.05, r * std::cos(th), r * std::sin(th)));
+      s.push_back(species);
+    }
+  };
+  for (int j = 0; j < 16; ++j)
+    for (int i = 0; i < 8; ++i) {
+      if (i < 4) put(i, j, n0, 0);
+      else { put(i, j, a, 0); put(i, j, b, 1); }
+    }
+  const double gamma = double(16 * (4 * n0 + 4 * a)) / double(16 * 4 * b);
+  const double outer = std::abs(a - gamma * b) / (a + gamma * b);
+  const double known = 0.5 * 1.0 + 0.5 * outer;
+  EXPECT_NEAR(known, (1 + 3.0 / 7.0) / 2, 1e-15);
+  const RadialSegregation r = radial_segregation_index(p, s, 0, 1, kDrum, kG);
+  EXPECT_NEAR(r.gamma, gamma, 1e-12);
+  EXPECT_NEAR(r.index, known, 1e-12);
+  const SegregationFloor f = radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 200, 4);
+  EXPECT_LT(f.hi, r.index - 0.2);
+}
+
+// The disc both species can reach: large particles that cannot enter the outer ring (their
+// centres stay 0.2 R from the mantle) make a random mixture look segregated over the whole
+// drum, by geometry alone; over the shared disc (R - 0.2 R) the same bed reads its floor.
+TEST(RadialSegregation, SharedDiscRemovesWallExclusion) {
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> z(0, kDrum.length), u(0, 1);
+  const double R = kDrum.radius, reach_large = 0.8 * R;
+  std::vector<Vec3d> p;
+  std::vector<std::int32_t> s;
+  while (p.size() < 20000) {
+    const auto xy = synth::uniform_in_disc(rng, R);
+    const double r = std::hypot(xy[0], xy[1]);
+    // A random mixture where both can be; small only beyond the large ones' reach.
+    const std::int32_t sp = r > reach_large ? 0 : (u(rng) < 0.2 ? 1 : 0);
+    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
+    s.push_back(sp);
+  }
+  const double shared = shared_reach_radius(R, 0.001, R - reach_large);
+  EXPECT_NEAR(shared, reach_large, 1e-15);
+  RadialSegregationOptions in_disc;
+  in_disc.disc_radius = shared;
+  const double whole = radial_segregation_index(p, s, 0, 1, kDrum, kG).index;
+  const SegregationFloor whole_floor = radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 200, 2);
+  const double disc = radial_segregation_index(p, s, 0, 1, kDrum, kG, in_disc).index;
+  const SegregationFloor disc_floor = radial_segregation_floor(p, s, 0, 1, kDrum, kG, in_disc, 200, 2);
+  std::printf("[measured] wall exclusion: whole drum %.4f (floor %.4f), shared disc %.4f (floor %.4f [%.4f, %.4f])\n", whole, whole_floor.mean,
+              disc, disc_floor.mean, disc_floor.lo, disc_floor.hi);
+  EXPECT_GT(whole, whole_floor.hi + 0.1);  // the excluded ring reads as segregation
+  EXPECT_GE(disc, disc_floor.lo);
+  EXPECT_LE(disc, disc_floor.hi);
 }
