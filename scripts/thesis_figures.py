@@ -72,8 +72,14 @@ def analysis(runs, name, file):
 
 
 def poisson_floor(row, n_small):
-    """Delta^seg of a random mixture (docs/analysis.md): sqrt(2/pi) sqrt(1 + gamma) / (2 sqrt(n_s)),
-    n_s the mean number of small particles per filled cell."""
+    """Delta^seg of a random mixture (docs/analysis.md): the Monte Carlo floor of the frame
+    (floor_mean, labels shuffled over the frame's positions) where the analysis wrote one; for an
+    older radial_segregation.csv without it, the Poisson estimate
+    sqrt(2/pi) sqrt(1 + gamma) / (2 sqrt(n_s)), n_s the mean number of small particles per filled
+    cell, which runs low when the cells hold few particles."""
+    mc = row.get("floor_mean")
+    if mc is not None and mc == mc:
+        return mc
     cells = row["filled_cells"]
     if not cells or not n_small:
         return float("nan")
