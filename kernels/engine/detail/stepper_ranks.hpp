@@ -533,7 +533,6 @@ template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::import_moved_history(const std::map<std::pair<std::int64_t, std::int64_t>, const double*>& records,
                                                          const std::set<std::int64_t>& arrived) {
   if (records.empty()) return;
-  const int hw = history_width();
   auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.id);
   const int n = int(p_.size);
   std::vector<char> moved(std::size_t(n), 0);
@@ -598,7 +597,6 @@ void Simulation<Real, Exec, HasSQ>::import_moved_history(const std::map<std::pai
           hslot(k) = sl;
           for (int c = 0; c < pool.width; ++c) hp(sl, c) = Real(r[sq_history_column(c, compact)]);
         }
-      (void)hw;
       if (wrote) {
         Kokkos::deep_copy(search_.gap.values, hg);
         Kokkos::deep_copy(pool.slot, hslot);
