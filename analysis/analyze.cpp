@@ -280,6 +280,9 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt, RunSeries
     series->revolutions = ser.revolutions;
     series->angle_all = ser.angle_all;
     series->radial_index = ser.radial_index;
+    series->radial_floor = ser.floor_mean;
+    series->radial_shared = ser.shared_index;
+    series->radial_shared_floor = ser.shared_floor_mean;
     series->axial_ratio = ser.axial_ratio;
     series->lacey = ser.lacey;
   }

@@ -47,6 +47,8 @@ struct RunSeries {
   std::vector<double> time, revolutions;
   std::vector<double> angle_all;     // dynamic angle of repose of the whole bed (deg)
   std::vector<double> radial_index;  // radial segregation index (thesis eq. 4.2)
+  std::vector<double> radial_floor;  // its random-mixture floor (Monte Carlo mean)
+  std::vector<double> radial_shared, radial_shared_floor;  // the index and floor over the disc both species reach
   std::vector<double> axial_ratio;   // axial segregation ratio (thesis eq. 4.1)
   std::vector<double> lacey;         // Lacey mixing index
 };

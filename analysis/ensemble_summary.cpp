@@ -115,6 +115,9 @@ struct Measure {
 const Measure kMeasures[] = {
     {"angle_of_repose_deg", &RunSeries::angle_all},
     {"radial_segregation_index", &RunSeries::radial_index},
+    {"radial_segregation_floor", &RunSeries::radial_floor},
+    {"radial_segregation_shared_disc", &RunSeries::radial_shared},
+    {"radial_segregation_shared_disc_floor", &RunSeries::radial_shared_floor},
     {"axial_segregation_ratio", &RunSeries::axial_ratio},
     {"lacey_index", &RunSeries::lacey},
 };

@@ -19,6 +19,9 @@ import matplotlib.pyplot as plt
 MEASURES = [
     ("angle_of_repose_deg", "dynamic angle of repose (deg)"),
     ("radial_segregation_index", "radial segregation index"),
+    ("radial_segregation_floor", "radial index of a random mixture (floor)"),
+    ("radial_segregation_shared_disc", "radial index, disc both species reach"),
+    ("radial_segregation_shared_disc_floor", "its random-mixture floor"),
     ("axial_segregation_ratio", "axial segregation ratio"),
     ("lacey_index", "Lacey mixing index"),
 ]
