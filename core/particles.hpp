@@ -2,8 +2,10 @@
 #pragma once
 
 #include <algorithm>
+#include <numeric>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "core/kokkos_compat.hpp"
 
@@ -96,5 +98,25 @@ struct HostParticles {
     std::fill_n(view.data(), view.span(), typename V::non_const_value_type{});
   }
 };
+
+// The same particles in increasing id (a copy; h itself when it already is).
+inline HostParticles in_id_order(const HostParticles& h) {
+  bool sorted = true;
+  for (std::size_t i = 1; i < h.n && sorted; ++i) sorted = h.id(i - 1) < h.id(i);
+  if (sorted) return h;
+  std::vector<std::size_t> o(h.n);
+  std::iota(o.begin(), o.end(), std::size_t(0));
+  std::sort(o.begin(), o.end(), [&](std::size_t a, std::size_t b) { return h.id(a) < h.id(b); });
+  HostParticles s;
+  s.allocate(h.n);
+  for (std::size_t k = 0; k < h.n; ++k) {
+    const std::size_t i = o[k];
+    for (int d = 0; d < 3; ++d) { s.x(k, d) = h.x(i, d); s.v(k, d) = h.v(i, d); s.omega(k, d) = h.omega(i, d); }
+    for (int d = 0; d < 4; ++d) s.q(k, d) = h.q(i, d);
+    s.species(k) = h.species(i);
+    s.id(k) = h.id(i);
+  }
+  return s;
+}
 
 }  // namespace tumbler

@@ -59,27 +59,6 @@ std::vector<io::TrajectoryWriter::Species> writer_species(const Scene& s, const 
   return out;
 }
 
-// The particles in the order of their ids: every frame lists them alike, whatever the rank count
-// and the order the engine keeps them in.
-HostParticles in_id_order(const HostParticles& h) {
-  bool sorted = true;
-  for (std::size_t i = 1; i < h.n && sorted; ++i) sorted = h.id(i - 1) < h.id(i);
-  if (sorted) return h;
-  std::vector<std::size_t> o(h.n);
-  for (std::size_t i = 0; i < h.n; ++i) o[i] = i;
-  std::sort(o.begin(), o.end(), [&](std::size_t a, std::size_t b) { return h.id(a) < h.id(b); });
-  HostParticles s;
-  s.allocate(h.n);
-  for (std::size_t k = 0; k < h.n; ++k) {
-    const std::size_t i = o[k];
-    for (int d = 0; d < 3; ++d) { s.x(k, d) = h.x(i, d); s.v(k, d) = h.v(i, d); s.omega(k, d) = h.omega(i, d); }
-    for (int d = 0; d < 4; ++d) s.q(k, d) = h.q(i, d);
-    s.species(k) = h.species(i);
-    s.id(k) = h.id(i);
-  }
-  return s;
-}
-
 std::string human_time(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   if (s < 120) return fmt::format("{:.0f} s", s);

@@ -245,6 +245,7 @@ class Simulation {
 #include "kernels/engine/detail/stepper_members.hpp"
 #include "kernels/engine/detail/stepper_snapshot.hpp"
 #include "kernels/engine/detail/stepper_ranks.hpp"
+#include "kernels/engine/detail/stepper_ranks_state.hpp"
 
 // Every backend/precision/shape combination is compiled once, in kernels/engine/backends/<backend>_<real>.cpp;
 // other translation units (tests, benchmarks) link to it instead of instantiating it again.

@@ -147,39 +147,33 @@ def main():
     reach = lambda large: np.where(large, 2 * r_big + skin, r_sml + r_big + skin)
     ranks = [int(x) for x in a.ranks.split(",")]
     rows = []
-    # Strong scaling: the scene's N on P ranks.
-    p, large, depth = bed_points(a.particles, a.radius, a.length, a.r_small, a.r_large, a.large_mass_fraction, a.packing, rng)
-    w = np.full(len(p), a.weight)
-    t1 = None
-    for P in ranks:
-        boxes = bisect(p, w, P)
-        owned, gh, nb, pairs = ghosts(p, boxes, reach(large))
+    def row(scaling, P, p, large):
+        """The decomposition of bed p on P ranks and the busiest rank's step."""
+        owned, gh, nb, _ = ghosts(p, bisect(p, np.full(len(p), a.weight), P), reach(large))
         busiest = int(np.argmax(owned + a.kappa * gh))
         g = gh[busiest] / max(owned[busiest], 1)
-        per_nb = gh[busiest] / max(nb[busiest], 1)
-        t = step_time(owned[busiest], g, nb[busiest], per_nb, P, a)
-        t1 = t1 or t["total"]
-        rows.append({"model": a.name, "scaling": "strong", "ranks": P, "particles": a.particles, "per_rank": int(owned[busiest]),
-                     "ghost_fraction_busiest": round(float(g), 4), "ghost_fraction_mean": round(float(gh.sum() / owned.sum()), 4),
-                     "neighbours": int(nb[busiest]), "step_s": t["total"], "parts": {k: v for k, v in t.items() if k != "total"},
-                     "speedup": t1 / t["total"], "efficiency": t1 / t["total"] / P})
+        t = step_time(owned[busiest], g, nb[busiest], gh[busiest] / max(nb[busiest], 1), P, a)
+        return {"model": a.name, "scaling": scaling, "ranks": P, "particles": len(p), "per_rank": int(owned[busiest]),
+                "ghost_fraction_busiest": round(float(g), 4), "ghost_fraction_mean": round(float(gh.sum() / owned.sum()), 4),
+                "neighbours": int(nb[busiest]), "step_s": t["total"], "parts": {k: v for k, v in t.items() if k != "total"}}
+
+    # Strong scaling: the scene's N on P ranks.
+    p, large, depth = bed_points(a.particles, a.radius, a.length, a.r_small, a.r_large, a.large_mass_fraction, a.packing, rng)
+    t1 = None
+    for P in ranks:
+        r = row("strong", P, p, large)
+        t1 = t1 or r["step_s"]
+        r.update(speedup=t1 / r["step_s"], efficiency=t1 / r["step_s"] / P)
+        rows.append(r)
     # Weak scaling: a slab of the same bed per rank; the drum P slabs long.
     n_slab = int(round(a.particles * a.weak_slab / a.length))
     t1 = None
     for P in ranks:
-        L = a.weak_slab * P
-        p, large, _ = bed_points(n_slab * P, a.radius, L, a.r_small, a.r_large, a.large_mass_fraction, a.packing, rng)
-        boxes = bisect(p, np.full(len(p), a.weight), P)
-        owned, gh, nb, pairs = ghosts(p, boxes, reach(large))
-        busiest = int(np.argmax(owned + a.kappa * gh))
-        g = gh[busiest] / max(owned[busiest], 1)
-        per_nb = gh[busiest] / max(nb[busiest], 1)
-        t = step_time(owned[busiest], g, nb[busiest], per_nb, P, a)
-        t1 = t1 or t["total"]
-        rows.append({"model": a.name, "scaling": "weak", "ranks": P, "particles": n_slab * P, "per_rank": int(owned[busiest]),
-                     "ghost_fraction_busiest": round(float(g), 4), "ghost_fraction_mean": round(float(gh.sum() / owned.sum()), 4),
-                     "neighbours": int(nb[busiest]), "step_s": t["total"], "parts": {k: v for k, v in t.items() if k != "total"},
-                     "efficiency": t1 / t["total"]})
+        q, qlarge, _ = bed_points(n_slab * P, a.radius, a.weak_slab * P, a.r_small, a.r_large, a.large_mass_fraction, a.packing, rng)
+        r = row("weak", P, q, qlarge)
+        t1 = t1 or r["step_s"]
+        r.update(efficiency=t1 / r["step_s"])
+        rows.append(r)
     for r in rows:
         print(json.dumps(r))
     print(f"\n{a.name}: bed depth {depth * 1000:.1f} mm, halo up to {halo * 1000:.2f} mm, {a.rate:.3g} particle-steps/s a core, kappa {a.kappa}")

@@ -16,6 +16,15 @@ namespace {
 const DrumGeometry kDrum{{0, 0, 0}, {0, 1, 0}, 0.05, 0.1};
 const Vec3d kG{0, 0, -9.81};
 const DrumFrame kFrame(kDrum, kG);
+// ns small then nl large particles at uniform random places in the drum (a random mixture).
+void random_bed(std::mt19937_64& rng, int ns, int nl, std::vector<Vec3d>& p, std::vector<std::int32_t>& s) {
+  std::uniform_real_distribution<double> z(0, kDrum.length);
+  for (int i = 0; i < ns + nl; ++i) {
+    const auto xy = synth::uniform_in_disc(rng, kDrum.radius);
+    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
+    s.push_back(i < ns ? 0 : 1);
+  }
+}
 }  // namespace
 
 // A core of small particles (r < R/2) inside a ring of large ones. The default cells are 8
@@ -67,16 +76,11 @@ TEST(RadialSegregation, HandComputedCells) {
 // to a few % at lambda = 125: the band E (1 ± 0.25) is ~3.5 standard deviations on each side
 // (and the seed is fixed).
 TEST(RadialSegregation, UniformMixtureAtThePoissonFloor) {
-  std::mt19937_64 rng(2);
-  std::uniform_real_distribution<double> z(0, kDrum.length);
   const int nl = 4000, ns = 16000;
   std::vector<Vec3d> p;
   std::vector<std::int32_t> s;
-  for (int i = 0; i < ns + nl; ++i) {
-    const auto xy = synth::uniform_in_disc(rng, kDrum.radius);
-    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
-    s.push_back(i < ns ? 0 : 1);
-  }
+  std::mt19937_64 rng(2);
+  random_bed(rng, ns, nl, p, s);
   const RadialSegregation r = radial_segregation_index(p, s, 0, 1, kDrum, kG);
   const double gamma = double(ns) / nl, lambda = ns / 128.0;
   const double expected = std::sqrt(2 / M_PI) * std::sqrt(1 + gamma) / (2 * std::sqrt(lambda));
@@ -95,16 +99,11 @@ TEST(RadialSegregation, MissingSpeciesGiveNaN) {
 // mixture's index scatters ~6% about it: bound 15%), and at these many-particle cells (125 small
 // per cell) the floor sits within 10% of the Poisson estimate (measured 0.0801 against 0.0798).
 TEST(RadialSegregation, RandomMixtureReadsItsMonteCarloFloor) {
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> z(0, kDrum.length);
   const int nl = 4000, ns = 16000;
   std::vector<Vec3d> p;
   std::vector<std::int32_t> s;
-  for (int i = 0; i < ns + nl; ++i) {
-    const auto xy = synth::uniform_in_disc(rng, kDrum.radius);
-    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
-    s.push_back(i < ns ? 0 : 1);
-  }
+  std::mt19937_64 rng(5);
+  random_bed(rng, ns, nl, p, s);
   std::shuffle(s.begin(), s.end(), rng);
   const double index = radial_segregation_index(p, s, 0, 1, kDrum, kG).index;
   const SegregationFloor f = radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 200, 9);
@@ -122,16 +121,11 @@ TEST(RadialSegregation, RandomMixtureReadsItsMonteCarloFloor) {
 // 1,400 small and 180 large: the floor is well above the Poisson estimate, and the mixed bed's
 // index sits in its band.
 TEST(RadialSegregation, FewPerCellFloorIsAboveThePoissonEstimate) {
-  std::mt19937_64 rng(6);
-  std::uniform_real_distribution<double> z(0, kDrum.length);
   const int nl = 180, ns = 1400;
   std::vector<Vec3d> p;
   std::vector<std::int32_t> s;
-  for (int i = 0; i < ns + nl; ++i) {
-    const auto xy = synth::uniform_in_disc(rng, kDrum.radius);
-    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
-    s.push_back(i < ns ? 0 : 1);
-  }
+  std::mt19937_64 rng(6);
+  random_bed(rng, ns, nl, p, s);
   const double index = radial_segregation_index(p, s, 0, 1, kDrum, kG).index;
   const SegregationFloor f = radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 400, 3);
   const double poisson = std::sqrt(2 / M_PI) * std::sqrt(1 + double(ns) / nl) / (2 * std::sqrt(ns / 128.0));

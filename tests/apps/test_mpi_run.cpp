@@ -32,6 +32,7 @@ const std::string kMpi = std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS
                          TUMBLER_MPIEXEC + " -n ";
 #define NEEDS_MPI()
 #else
+#define TUMBLER_MPIEXEC "mpiexec"  // never run: every test skips
 const std::string kMpi;
 #define NEEDS_MPI() GTEST_SKIP() << "this build has no MPI"
 #endif
@@ -62,6 +63,30 @@ std::string scene_with(const fs::path& dir, const std::string& name, double end_
   const fs::path p = dir / name;
   std::ofstream(p) << s;
   return p.string();
+}
+
+// mpirun -n RANKS tumbler ARGS started in the background (its output into LOG); the pid of mpirun.
+pid_t spawn_mpirun(int ranks, const std::string& args, const fs::path& log) {
+  const std::string cmd = "exec env " + kMpi.substr(0, kMpi.find(TUMBLER_MPIEXEC)) + TUMBLER_MPIEXEC + " -n " + std::to_string(ranks) + " " +
+                          TUMBLER_EXE + " " + args + " > " + log.string() + " 2>&1";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// Waits up to `seconds` for pid to end (then kills it); its exit code, or -1 if it had to be killed.
+int wait_for(pid_t pid, int seconds) {
+  int status = 0;
+  for (int k = 0; k < 10 * seconds; ++k) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return -1;
 }
 
 // Every frame of a trajectory holds each of the scene's ids once, in order.
@@ -169,13 +194,7 @@ TEST(MpiRun, KilledRankEndsTheRunAndItsCheckpointResumes) {
   NEEDS_MPI();
   const fs::path d = test::fresh_dir("mpi", "kill");
   const std::string s = scene_with(d, "drum.toml", 1.0, 4.5e-5, 0.1);
-  const std::string cmd = "exec env " + kMpi.substr(0, kMpi.find(TUMBLER_MPIEXEC)) + TUMBLER_MPIEXEC + " -n 3 " + TUMBLER_EXE + " run " + s +
-                          " --out " + (d / "o").string() + " -b serial -q > " + (d / "mpirun.txt").string() + " 2>&1";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  const pid_t pid = spawn_mpirun(3, "run " + s + " --out " + (d / "o").string() + " -b serial -q", d / "mpirun.txt");
   ASSERT_GT(pid, 0);
   // Until the second checkpoint is written (t = 0.2 s), then SIGKILL to one rank.
   const auto t0 = std::chrono::steady_clock::now();
@@ -192,15 +211,9 @@ TEST(MpiRun, KilledRankEndsTheRunAndItsCheckpointResumes) {
   ASSERT_FALSE(kids.out.empty()) << "no rank found under mpirun " << pid;
   const int victim = std::stoi(kids.out);
   kill(victim, SIGKILL);
-  int status = 0;
-  bool ended = false;
-  for (int k = 0; k < 600 && !ended; ++k) {
-    ended = waitpid(pid, &status, WNOHANG) == pid;
-    if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  if (!ended) { kill(pid, SIGKILL); waitpid(pid, &status, 0); }
-  ASSERT_TRUE(ended) << "mpirun did not end within 60 s of a rank's death";
-  EXPECT_NE(WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), 0);
+  const int rc = wait_for(pid, 60);
+  ASSERT_NE(rc, -1) << "mpirun did not end within 60 s of a rank's death";
+  EXPECT_NE(rc, 0);
   const RunState at_kill = io::read_checkpoint((d / "o" / "checkpoint.h5").string());
   EXPECT_GE(at_kill.time, 0.2 - 1e-9);
   const test::Result r = mpirun(2, "run " + s + " --out " + (d / "o").string() + " --resume " + (d / "o" / "checkpoint.h5").string() + " -b serial -q");
@@ -254,13 +267,7 @@ TEST(MpiRun, InterruptStopsEveryRankWithOneCheckpoint) {
   NEEDS_MPI();
   const fs::path d = test::fresh_dir("mpi", "interrupt");
   const std::string s = scene_with(d, "drum.toml", 8.0, 4.5e-5, 4.0);
-  const std::string cmd = "exec env " + kMpi.substr(0, kMpi.find(TUMBLER_MPIEXEC)) + TUMBLER_MPIEXEC + " -n 2 " + TUMBLER_EXE + " run " + s +
-                          " --out " + (d / "o").string() + " -b serial -q > " + (d / "mpirun.txt").string() + " 2>&1";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  const pid_t pid = spawn_mpirun(2, "run " + s + " --out " + (d / "o").string() + " -b serial -q", d / "mpirun.txt");
   ASSERT_GT(pid, 0);
   // Once the run is under way (its first frames written), Ctrl-C, before the first periodic
   // checkpoint (t = 4 s): the checkpoint is the stop's.
@@ -272,14 +279,7 @@ TEST(MpiRun, InterruptStopsEveryRankWithOneCheckpoint) {
   }
   ASSERT_TRUE(going);
   kill(pid, SIGINT);
-  int status = 0;
-  bool ended = false;
-  for (int k = 0; k < 600 && !ended; ++k) {
-    ended = waitpid(pid, &status, WNOHANG) == pid;
-    if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  if (!ended) { kill(pid, SIGKILL); waitpid(pid, &status, 0); }
-  ASSERT_TRUE(ended) << "the ranks did not stop within 60 s of Ctrl-C";
+  ASSERT_NE(wait_for(pid, 60), -1) << "the ranks did not stop within 60 s of Ctrl-C";
   std::ifstream txt(d / "mpirun.txt");
   std::stringstream ts;
   ts << txt.rdbuf();

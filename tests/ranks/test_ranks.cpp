@@ -72,22 +72,6 @@ Gap difference(const HostParticles& a, const HostParticles& b) {
   return g;
 }
 
-HostParticles by_id(const HostParticles& h) {
-  std::vector<std::size_t> o(h.n);
-  for (std::size_t i = 0; i < h.n; ++i) o[i] = i;
-  std::sort(o.begin(), o.end(), [&](std::size_t p, std::size_t q) { return h.id(p) < h.id(q); });
-  HostParticles s;
-  s.allocate(h.n);
-  for (std::size_t k = 0; k < h.n; ++k) {
-    const std::size_t i = o[k];
-    for (int d = 0; d < 3; ++d) { s.x(k, d) = h.x(i, d); s.v(k, d) = h.v(i, d); s.omega(k, d) = h.omega(i, d); }
-    for (int d = 0; d < 4; ++d) s.q(k, d) = h.q(i, d);
-    s.species(k) = h.species(i);
-    s.id(k) = h.id(i);
-  }
-  return s;
-}
-
 // Two soft particles (E = 0.1 MPa: a contact of ~2.4 ms) meeting head-on along x at 0.05 m/s
 // just beside the cut at x = 0, while the pair drifts at +vx and slides (particle 0 spins about
 // z, particle 1 moves in z): particle 0 starts at x = -0.7 r and crosses the cut while they touch.
@@ -117,7 +101,7 @@ void pair_across_the_cut(double vx) {
   for (int chunk = 0; chunk < 40; ++chunk) {
     alone.advance(10);
     ranks.advance(10);
-    const HostParticles a = by_id(alone.host_particles()), b = by_id(ranks.host_particles());
+    const HostParticles a = in_id_order(alone.host_particles()), b = in_id_order(ranks.host_particles());
     ASSERT_EQ(b.n, 2u);
     const Gap g = difference(a, b);
     worst = std::max({worst, g.x / r, g.v / std::abs(vx)});
@@ -203,7 +187,7 @@ TYPED_TEST(Ranks, CloudConservesMomentumAndEveryParticle) {
   for (int chunk = 0; chunk < 30; ++chunk) {
     ranks.advance(200);
     alone.advance(200);
-    const HostParticles h = by_id(ranks.host_particles());
+    const HostParticles h = in_id_order(ranks.host_particles());
     ASSERT_EQ(h.n, 400u);
     std::set<std::int64_t> ids;
     for (std::size_t i = 0; i < h.n; ++i) ids.insert(h.id(i));
@@ -215,7 +199,7 @@ TYPED_TEST(Ranks, CloudConservesMomentumAndEveryParticle) {
       worst_p = std::max(worst_p, std::abs(e.momentum[d] - e0.momentum[d]) / scale);
       worst_l = std::max(worst_l, std::abs(e.angular_momentum[d] - e0.angular_momentum[d]) / (scale * 0.015));
     }
-    if (chunk < 3) early_gap = std::max(early_gap, difference(by_id(alone.host_particles()), h).x / 1e-3);
+    if (chunk < 3) early_gap = std::max(early_gap, difference(in_id_order(alone.host_particles()), h).x / 1e-3);
   }
   // Round-off of 6000 steps of pair forces: measured 0.6-3e-16 (linear) and 3.4e-15 (angular,
   // as on one rank) of the momentum scale on 1-4 ranks.
@@ -262,9 +246,9 @@ TYPED_TEST(Ranks, CheckpointResumesOnTheseRanksAndOnOne) {
   first.advance(300);
   again.advance(300);
   one.advance(300);
-  const HostParticles f = by_id(first.host_particles());
-  const Gap ga = difference(f, by_id(again.host_particles()));
-  const Gap go = difference(f, by_id(one.host_particles()));
+  const HostParticles f = in_id_order(first.host_particles());
+  const Gap ga = difference(f, in_id_order(again.host_particles()));
+  const Gap go = difference(f, in_id_order(one.host_particles()));
   // The resumed runs may add in another order than the run that wrote the checkpoint: round-off
   // (measured: the same bits after 300 steps, on 1 to 4 ranks).
   EXPECT_LT(ga.x / 1e-3, 1e-12);
