@@ -160,6 +160,12 @@ void measure_one_frame(Measures& m, const RunSetup& run, const AnalyzeOptions& o
 
   const AxialSegregation ax = axial_segregation(pos, sp, small, drum, opt.axial_bins);
   ser.axial_ratio.push_back(binary ? ax.ratio : kNaN);
+  const SegregationFloor axf = binary && opt.floor_draws > 0
+                                   ? axial_segregation_floor(pos, sp, small, large, drum, opt.axial_bins, opt.floor_draws, std::uint64_t(k) + 1)
+                                   : SegregationFloor{kNaN, kNaN, kNaN, 0};
+  ser.axial_floor_mean.push_back(axf.mean);
+  ser.axial_floor_lo.push_back(axf.lo);
+  ser.axial_floor_hi.push_back(axf.hi);
   append(ser.small_per_length, ax.small_per_length);
   const AxialMassProfile mp = axial_mass_profile(pos, sp, pm, large, drum, opt.axial_bins);
   append(ser.large_fraction, mp.large_mass_fraction);
@@ -284,6 +290,7 @@ int analyze_run(const std::string& run_dir, const AnalyzeOptions& opt, RunSeries
     series->radial_shared = ser.shared_index;
     series->radial_shared_floor = ser.shared_floor_mean;
     series->axial_ratio = ser.axial_ratio;
+    series->axial_floor = ser.axial_floor_mean;
     series->lacey = ser.lacey;
   }
   return 0;

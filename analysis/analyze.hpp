@@ -30,7 +30,7 @@ struct AnalyzeOptions {
   std::optional<DrumGeometry> drum;  // unset: the trajectory's /drum
   FreeSurfaceOptions free_surface;
   RadialSegregationOptions radial_segregation;
-  int floor_draws = 200;  // shuffled-label mixtures per frame for the radial index's floor (0: none)
+  int floor_draws = 200;  // shuffled-label mixtures per frame for the radial index's and axial ratio's floors (0: none)
   std::optional<LaceyOptions> lacey;  // unset: lacey_auto_cells from the first frame
   int frame_stride = 1;               // analyse every k-th frame (the last is always included)
   std::string source_dir;             // checkout holding scripts/plot_analysis.py (last place searched)
@@ -50,6 +50,7 @@ struct RunSeries {
   std::vector<double> radial_floor;  // its random-mixture floor (Monte Carlo mean)
   std::vector<double> radial_shared, radial_shared_floor;  // the index and floor over the disc both species reach
   std::vector<double> axial_ratio;   // axial segregation ratio (thesis eq. 4.1)
+  std::vector<double> axial_floor;   // its random-mixture floor (Monte Carlo mean)
   std::vector<double> lacey;         // Lacey mixing index
 };
 // analyze_run, handing back the series too.

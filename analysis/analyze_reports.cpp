@@ -88,6 +88,9 @@ void write_measure_series(ResultsFile& h5, const RunSetup& run, const Measures& 
   const std::vector<double> centers = axial_bin_centers(run.drum, M);
   h5.group("/axial_segregation");
   h5.write("/axial_segregation/ratio", ser.axial_ratio);
+  h5.write("/axial_segregation/floor_mean", ser.axial_floor_mean);
+  h5.write("/axial_segregation/floor_lo95", ser.axial_floor_lo);
+  h5.write("/axial_segregation/floor_hi95", ser.axial_floor_hi);
   h5.write("/axial_segregation/small_per_length", ser.small_per_length, F, M);
   h5.write("/axial_segregation/bin_centers", centers);
   h5.group("/space_time");
@@ -196,12 +199,17 @@ struct CsvFrames {
   }
 };
 
-void write_axial_csv(const CsvFrames& cf, int M) {
+void write_axial_csv(const CsvFrames& cf, int M, int draws) {
   Csv c(cf.out_dir / "axial_segregation.csv",
         {"axial segregation ratio, thesis eq. 4.1: (1/M) sum_k |n_k M / N_s - 1| over M axial bins", cf.roles_line,
-         "axial bins: " + std::to_string(M)},
-        with(CsvFrames::lead_header(), {"axial_segregation_ratio"}));
-  for (std::size_t i = 0; i < cf.frames(); ++i) c.row(with(cf.lead(i), {num(cf.ser.axial_ratio[i])}));
+         "axial bins: " + std::to_string(M),
+         fmt::format("floor: the ratio of {} random mixtures of the frame's particles (small and large labels shuffled over their "
+                     "positions): mean and central 95%",
+                     draws)},
+        with(CsvFrames::lead_header(), {"axial_segregation_ratio", "floor_mean", "floor_lo95", "floor_hi95"}));
+  const Series& ser = cf.ser;
+  for (std::size_t i = 0; i < cf.frames(); ++i)
+    c.row(with(cf.lead(i), {num(ser.axial_ratio[i]), num(ser.axial_floor_mean[i]), num(ser.axial_floor_lo[i]), num(ser.axial_floor_hi[i])}));
   c.close();
 }
 
@@ -386,7 +394,7 @@ void write_csv_files(const RunSetup& run, const Measures& m, const AnalyzeOption
   const std::string small_name = run.roles.binary() ? run.species_names[run.roles.small] : "none";
   const std::string large_name = run.roles.binary() ? run.species_names[run.roles.large] : "none";
   const CsvFrames cf{run.out_dir, m.series, "small species: " + small_name + ", large species: " + large_name};
-  write_axial_csv(cf, opt.axial_bins);
+  write_axial_csv(cf, opt.axial_bins, opt.floor_draws);
   write_space_time_csvs(cf, run.drum, opt.axial_bins);
   write_angle_csv(cf, run.species_names, opt);
   write_radial_segregation_csv(cf, opt);

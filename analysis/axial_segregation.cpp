@@ -1,7 +1,9 @@
 #include "analysis/axial_segregation.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <limits>
+#include <random>
 
 #include "core/error.hpp"
 
@@ -38,6 +40,36 @@ AxialSegregation axial_segregation(const std::vector<Vec3d>& positions, const st
   for (int k = 0; k < bins; ++k) sum += std::abs(count[k] * bins / ns - 1.0);
   out.ratio = sum / bins;
   return out;
+}
+
+SegregationFloor axial_segregation_floor(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
+                                         int small_species, int large_species, const DrumGeometry& drum, int bins, int draws,
+                                         std::uint64_t seed) {
+  if (bins < 1) throw Error("axial bins", "is " + std::to_string(bins), ">= 1");
+  if (draws < 1) throw Error("axial segregation floor draws", "is " + std::to_string(draws), ">= 1");
+  if (positions.size() != species.size()) throw Error("axial_segregation_floor", "positions and species differ in length");
+  const DrumGeometry d = validated(drum);
+  std::vector<int> bin;
+  std::vector<char> small;
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    if (species[i] != small_species && species[i] != large_species) continue;
+    bin.push_back(axial_bin(axial_coordinate(positions[i], d), d.length, bins));
+    small.push_back(species[i] == small_species ? 1 : 0);
+  }
+  const double ns = double(std::count(small.begin(), small.end(), char(1)));
+  std::vector<double> values, count(bins);
+  if (ns == 0) return floor_of_draws(values);
+  std::mt19937_64 rng(seed);
+  for (int k = 0; k < draws; ++k) {
+    std::shuffle(small.begin(), small.end(), rng);
+    std::fill(count.begin(), count.end(), 0.0);
+    for (std::size_t i = 0; i < bin.size(); ++i)
+      if (small[i]) count[bin[i]] += 1;
+    double sum = 0;
+    for (int b = 0; b < bins; ++b) sum += std::abs(count[b] * bins / ns - 1.0);
+    values.push_back(sum / bins);
+  }
+  return floor_of_draws(std::move(values));
 }
 
 }  // namespace tumbler::analysis

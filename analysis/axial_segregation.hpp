@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "analysis/drum_frame.hpp"
+#include "analysis/segregation_floor.hpp"
 
 namespace tumbler::analysis {
 
@@ -20,6 +21,15 @@ struct AxialSegregation {
 // Particles beyond an end plate count in the end bin.
 AxialSegregation axial_segregation(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
                                    int small_species, const DrumGeometry& drum, int bins = 100);
+
+// The ratio's random-mixture floor (analysis/segregation_floor.hpp): the small and large labels
+// shuffled over the small and large particles' axial positions, `draws` times. In a packed bed the
+// bins hold nearly equal numbers of particles, so the floor lies below the Poisson expression
+// sqrt(2 M / (pi N_s)) by up to sqrt(1 - p), p the small particles' number fraction; in a bed of
+// uniformly random positions it equals it.
+SegregationFloor axial_segregation_floor(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
+                                         int small_species, int large_species, const DrumGeometry& drum, int bins = 100,
+                                         int draws = 200, std::uint64_t seed = 1);
 
 // Centres of the `bins` axial bins, measured from the end plate at axial = 0 (m).
 std::vector<double> axial_bin_centers(const DrumGeometry& drum, int bins);

@@ -119,6 +119,7 @@ const Measure kMeasures[] = {
     {"radial_segregation_shared_disc", &RunSeries::radial_shared},
     {"radial_segregation_shared_disc_floor", &RunSeries::radial_shared_floor},
     {"axial_segregation_ratio", &RunSeries::axial_ratio},
+    {"axial_segregation_floor", &RunSeries::axial_floor},
     {"lacey_index", &RunSeries::lacey},
 };
 

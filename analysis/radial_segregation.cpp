@@ -87,32 +87,14 @@ SegregationFloor radial_segregation_floor(const std::vector<Vec3d>& positions, c
                                           const RadialSegregationOptions& opt, int draws, std::uint64_t seed) {
   if (draws < 1) throw Error("radial segregation floor draws", "is " + std::to_string(draws), ">= 1");
   Cells c = cells_of(positions, species, small_species, large_species, drum, gravity, opt);
-  SegregationFloor f;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  f.mean = f.lo = f.hi = nan;
   std::vector<double> values, counts;
   std::mt19937_64 rng(seed);
   const int ncells = opt.radial_bins * opt.angular_bins;
   for (int d = 0; d < draws; ++d) {
     std::shuffle(c.small.begin(), c.small.end(), rng);
-    const double v = index_of(c.cell, c.small, ncells, c.R, counts).index;
-    if (std::isfinite(v)) values.push_back(v);
+    values.push_back(index_of(c.cell, c.small, ncells, c.R, counts).index);
   }
-  if (values.empty()) return f;
-  std::sort(values.begin(), values.end());
-  double sum = 0;
-  for (double v : values) sum += v;
-  f.draws = int(values.size());
-  f.mean = sum / double(values.size());
-  auto quantile = [&](double q) {
-    const double at = q * double(values.size() - 1);
-    const std::size_t k = std::size_t(at);
-    const double w = at - double(k);
-    return k + 1 < values.size() ? (1 - w) * values[k] + w * values[k + 1] : values[k];
-  };
-  f.lo = quantile(0.025);
-  f.hi = quantile(0.975);
-  return f;
+  return floor_of_draws(std::move(values));
 }
 
 double shared_reach_radius(double drum_radius, double small_closest_approach, double large_closest_approach) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "analysis/drum_frame.hpp"
+#include "analysis/segregation_floor.hpp"
 
 namespace tumbler::analysis {
 
@@ -39,15 +40,8 @@ RadialSegregation radial_segregation_index(const std::vector<Vec3d>& positions,
                                            int large_species, const DrumGeometry& drum, const Vec3d& gravity,
                                            const RadialSegregationOptions& options = {});
 
-// The index of a random mixture of the same particles at the same places: the small and large
-// labels shuffled over the small and large particles' positions (the counts kept), `draws` times.
-// Its mean is the mixed state's index at this bed's own cell counts, which no finite bed goes
-// below; lo and hi bound the central 95% of the draws. A measured index is segregation only by
-// what it stands above this band.
-struct SegregationFloor {
-  double mean = 0, lo = 0, hi = 0;
-  int draws = 0;
-};
+// The index's random-mixture floor (analysis/segregation_floor.hpp): the small and large labels
+// shuffled over the small and large particles' positions, `draws` times.
 SegregationFloor radial_segregation_floor(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
                                           int small_species, int large_species, const DrumGeometry& drum, const Vec3d& gravity,
                                           const RadialSegregationOptions& options = {}, int draws = 200, std::uint64_t seed = 1);

@@ -91,8 +91,24 @@ def main():
         rev = f["frames/revolutions"][()]
         R = float(f["drum"].attrs["radius"])
 
-        line_plot(out, "axial_segregation.png", rev, [("", f["axial_segregation/ratio"][()])],
-                  "drum revolutions", "axial segregation ratio", "Axial segregation (eq. 4.1)")
+        ax_g = f["axial_segregation"]
+        if "floor_mean" in ax_g:
+            # The ratio above its random-mixture floor (mean and 95% band of shuffled labels).
+            fig, ax = plt.subplots(figsize=(7, 4))
+            ax.plot(rev, ax_g["ratio"][()], color="C0", label="axial segregation ratio")
+            ax.fill_between(rev, ax_g["floor_lo95"][()], ax_g["floor_hi95"][()], color="C0", alpha=0.2,
+                            label="random mixture, 95%")
+            ax.plot(rev, ax_g["floor_mean"][()], color="C0", ls=":", lw=1)
+            ax.set_xlabel("drum revolutions")
+            ax.set_ylabel("axial segregation ratio")
+            ax.set_title("Axial segregation (eq. 4.1) and its random-mixture floor")
+            ax.legend(fontsize=8)
+            fig.tight_layout()
+            fig.savefig(os.path.join(out, "axial_segregation.png"), dpi=110)
+            plt.close(fig)
+        else:
+            line_plot(out, "axial_segregation.png", rev, [("", ax_g["ratio"][()])],
+                      "drum revolutions", "axial segregation ratio", "Axial segregation (eq. 4.1)")
         centres = f["space_time/bin_centers"][()]
         space_time(out, "space_time_large_mass_fraction.png", rev, centres, f["space_time/large_mass_fraction"][()],
                    f"mass fraction of {lname}", "Large-particle mass fraction", "coolwarm", 0.0, 1.0)

@@ -44,6 +44,7 @@ struct Series {
   std::vector<std::int64_t> index, step, particles;
   std::vector<double> time, drum_angle, revolutions;
   std::vector<double> axial_ratio, small_per_length;           // F, F x M
+  std::vector<double> axial_floor_mean, axial_floor_lo, axial_floor_hi;  // the axial ratio's random-mixture floor
   std::vector<double> large_fraction, total_mass, large_mass;  // F x M
   std::vector<double> angle_all, angle_species;                // F, F x S
   std::vector<double> radial_index, filled_area, filled_cells, gamma;

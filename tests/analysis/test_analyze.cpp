@@ -117,6 +117,13 @@ TEST_F(Analyze, WritesAnalysisFileAndCsvs) {
   for (int k = 0; k < 3; ++k)
     EXPECT_DOUBLE_EQ(ratio[k], axial_segregation(t.frames[k].position, t.frames[k].species, 0, d, 100).ratio);
   EXPECT_GT(ratio[2], ratio[0]);  // bands vs mixture
+  // Each frame's floor is the shuffled-label floor of its own particles, seeded by the frame.
+  const auto floor_mean = read_doubles(h5, "/axial_segregation/floor_mean");
+  ASSERT_EQ(floor_mean.size(), 3u);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_DOUBLE_EQ(floor_mean[k],
+                     axial_segregation_floor(t.frames[k].position, t.frames[k].species, 0, 1, d, 100, 200, std::uint64_t(k) + 1).mean);
+  EXPECT_GT(ratio[2], read_doubles(h5, "/axial_segregation/floor_hi95")[2]);  // the bands stand above their band
   std::vector<hsize_t> dims;
   const auto mass = read_doubles(h5, "/space_time/total_mass", &dims);
   ASSERT_EQ(dims.size(), 2u);
