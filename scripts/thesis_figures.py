@@ -72,14 +72,14 @@ def save(fig, out, name):
     plt.close(fig)
 
 
-def write_csv(out, name, comment, header, rows):
+def write_csv(out, name, comment, header, rows, digits=6):
     with open(os.path.join(out, name), "w", newline="") as f:
         for line in comment.strip().splitlines():
             f.write("# " + line + "\n")
         w = csv.writer(f)
         w.writerow(header)
         for r in rows:
-            w.writerow([f"{x:.6g}" if isinstance(x, (float, np.floating)) else x for x in r])
+            w.writerow([f"{x:.{digits}g}" if isinstance(x, (float, np.floating)) else x for x in r])
 
 
 def trend(t, v, start, block=BLOCK):
@@ -255,31 +255,38 @@ def run_c(runs, out, summary):
               "frame, over the disc both species reach (shared_*) and over the drum, each with its random-mixture floor\n"
               "(labels shuffled over the frame's particles, 200 draws: mean, central 95%); the drum turns from t = 1.5 s",
               ["mixture", "seed", "time_s", "revolutions", "shared_index", "shared_floor_mean", "shared_floor_lo95",
-               "shared_floor_hi95", "index", "floor_mean", "floor_lo95", "floor_hi95"], rows)
+               "shared_floor_hi95", "index", "floor_mean", "floor_lo95", "floor_hi95"], rows, digits=4)
 
-    # 2. The margin above the floor, mean and range over seeds (fig. 4.7).
+    # 2. The margin above the floor, mean and range over seeds (fig. 4.7). Drawn as 1 s running
+    # means (20 frames; a frame's own scatter is the floor's band); the CSV has every frame.
+    def running(v, w=20):
+        return np.convolve(v, np.ones(w) / w, mode="same")
+
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     rows = []
     for ss, ls, tag, label, colour in mix:
         t, n = common_time(mem[tag])
         m = np.array([a.rs["shared_index"][:n] - a.rs["shared_floor_mean"][:n] for _, a in mem[tag]])
-        ax.plot(t, m.mean(axis=0), color=colour, lw=1.2, label=label)
-        ax.fill_between(t, m.min(axis=0), m.max(axis=0), color=colour, alpha=0.2)
         band = np.mean([a.rs["shared_floor_hi95"][:n] - a.rs["shared_floor_mean"][:n] for _, a in mem[tag]], axis=0)
-        ax.plot(t, band, ":", color=colour, lw=0.8)
+        sm = np.array([running(x) for x in m])
+        show = (t >= 1.0) & (t <= t[-1] - 0.5)
+        ax.plot(t[show], sm.mean(axis=0)[show], color=colour, lw=1.2, label=label)
+        ax.fill_between(t[show], sm.min(axis=0)[show], sm.max(axis=0)[show], color=colour, alpha=0.2)
+        ax.plot(t[show], band[show], ":", color=colour, lw=0.8)
         for k in range(n):
             rows.append((tag, t[k], m[:, k].mean(), m[:, k].min(), m[:, k].max(), band[k]))
     ax.axhline(0, color="0.3", lw=0.8)
     ax.axvline(START, color="0.6", lw=0.8)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("Δ^seg − random-mixture floor")
-    ax.set_title("Run C at the thesis's fill: mean and range of 3 seeds; dotted: floor's upper 95%", fontsize=9)
+    ax.set_title("Run C at the thesis's fill: 1 s running means, mean and range of the seeds;\n"
+                 "dotted: a single frame's floor band (upper 95%)", fontsize=9)
     ax.legend(fontsize=7)
     save(fig, out, "run_c_fill_margin.png")
     write_csv(out, "run_c_fill_margin.csv",
               "Run C at the thesis's fill: shared-disc index minus its floor mean, over the seeds of each mixture (mean, min,\n"
               "max) per frame; floor_hi95_above_mean: how far the floor's upper 95% lies above its mean (mean over seeds)",
-              ["mixture", "time_s", "margin_mean", "margin_min", "margin_max", "floor_hi95_above_mean"], rows)
+              ["mixture", "time_s", "margin_mean", "margin_min", "margin_max", "floor_hi95_above_mean"], rows, digits=4)
 
     # 3. Per member: start, late, trend, concentrations.
     rows = []
@@ -305,8 +312,10 @@ def run_c(runs, out, summary):
                    "start_shared_index": rs["shared_index"][k0], "start_floor_lo95": rs["shared_floor_lo95"][k0],
                    "start_floor_hi95": rs["shared_floor_hi95"][k0],
                    "start_inside_band": int(rs["shared_floor_lo95"][k0] <= rs["shared_index"][k0] <= rs["shared_floor_hi95"][k0]),
+                   "start_margin": margin[k0],
                    "late_shared_index": a.late(rs["shared_index"]), "late_shared_floor": a.late(rs["shared_floor_mean"]),
                    "late_shared_floor_hi95": a.late(rs["shared_floor_hi95"]), "late_margin": a.late(margin),
+                   "rise": a.late(margin) - margin[k0],
                    "late_index_whole_drum": a.late(rs["index"]), "late_floor_whole_drum": a.late(rs["floor_mean"]),
                    "margin_slope_per_s": slope, "margin_slope_se": se, "margin_first_block": first, "margin_last_block": last,
                    "small_within_0.2R_first": within[0], "small_within_0.2R_last": within[1]}
@@ -331,13 +340,18 @@ def run_c(runs, out, summary):
     for ss, ls, tag, label, colour in mix:
         m = np.array([r["late_margin"] for r in per_mix[tag]])
         stat[tag] = m
-        rank.append((tag, "", len(m), m.mean(), m.std(ddof=1) if len(m) > 1 else np.nan,
-                     m.std(ddof=1) / np.sqrt(len(m)) if len(m) > 1 else np.nan, np.nan, np.nan, ""))
+        one = stats.ttest_1samp(m, 0.0) if len(m) > 1 else None
+        rank.append((tag, "floor", len(m), m.mean(), m.std(ddof=1) if len(m) > 1 else np.nan,
+                     m.std(ddof=1) / np.sqrt(len(m)) if len(m) > 1 else np.nan, one.statistic if one else np.nan,
+                     one.pvalue if one else np.nan, ("yes" if one.pvalue < 0.05 else "no") if one else ""))
         summary["run_c_fill_" + tag] = {"seeds": len(m), "late_margin_mean": m.mean(),
                                          "late_margin_sd": m.std(ddof=1) if len(m) > 1 else np.nan,
                                          "late_floor_hi95_above_mean": np.mean([r["late_shared_floor_hi95"] - r["late_shared_floor"]
                                                                                 for r in per_mix[tag]]),
                                          "starts_inside_band": sum(r["start_inside_band"] for r in per_mix[tag]),
+                                         "start_margin_mean": np.mean([r["start_margin"] for r in per_mix[tag]]),
+                                         "small_within_0.2R_ratio_mean": np.mean([r["small_within_0.2R_last"] / r["small_within_0.2R_first"]
+                                                                                  for r in per_mix[tag]]),
                                          "time_reached_s": min(r["time_reached_s"] for r in per_mix[tag])}
     tags = [m[2] for m in mix]
     for i in range(len(tags)):
@@ -351,9 +365,9 @@ def run_c(runs, out, summary):
                          "yes" if w.pvalue < 0.05 else "no"))
     write_csv(out, "run_c_fill_ranking.csv",
               f"Run C at the thesis's fill: the margin above the floor (shared disc, last {LATE:g} s) of each mixture over its seeds\n"
-              "(mean, sample sd, standard error), and for each pair of mixtures the difference of the means against the seeds'\n"
-              "spread: Welch's t and its two-sided p; resolved = p < 0.05",
-              ["mixture", "against", "seeds", "margin_or_difference", "sd", "standard_error", "welch_t", "p", "resolved"], rank)
+              "(mean, sample sd, standard error) against 0 (against = floor: one-sample t and its two-sided p), and for each pair of\n"
+              "mixtures the difference of the means against the seeds' spread (Welch's t, two-sided p); resolved = p < 0.05",
+              ["mixture", "against", "seeds", "margin_or_difference", "sd", "standard_error", "t", "p", "resolved"], rank)
 
     # 5. Concentrations at 0.64 R and R, mean over seeds.
     fig, axes = plt.subplots(2, 2, figsize=(9, 6.4), sharex=True)
@@ -380,7 +394,7 @@ def run_c(runs, out, summary):
               "Run C at the thesis's fill: small and large particles per unit area (1/m^2) in the annuli at 0.64 R and at R\n"
               "(width 0.1 R), mean over the seeds; a large spheroid's centre cannot come within its smallest semi-axis of the\n"
               "mantle, so its count at R is small or zero",
-              ["mixture", "time_s", "small_0.64R", "small_R", "large_0.64R", "large_R"], rows)
+              ["mixture", "time_s", "small_0.64R", "small_R", "large_0.64R", "large_R"], rows, digits=5)
 
     # 6. Radial distributions when the drum starts and at the end, mean over seeds.
     fig, axes = plt.subplots(2, 2, figsize=(9, 6.4), sharex=True)
