@@ -161,7 +161,7 @@ void measure_one_frame(Measures& m, const RunSetup& run, const AnalyzeOptions& o
   const AxialSegregation ax = axial_segregation(pos, sp, small, drum, opt.axial_bins);
   ser.axial_ratio.push_back(binary ? ax.ratio : kNaN);
   const SegregationFloor axf = binary && opt.floor_draws > 0
-                                   ? axial_segregation_floor(pos, sp, small, large, drum, opt.axial_bins, opt.floor_draws, std::uint64_t(k) + 1)
+                                   ? axial_segregation_floor(pos, sp, small, large, run.volumes, drum, opt.axial_bins, opt.floor_draws, std::uint64_t(k) + 1)
                                    : SegregationFloor{kNaN, kNaN, kNaN, 0};
   ser.axial_floor_mean.push_back(axf.mean);
   ser.axial_floor_lo.push_back(axf.lo);

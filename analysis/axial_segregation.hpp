@@ -22,14 +22,19 @@ struct AxialSegregation {
 AxialSegregation axial_segregation(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
                                    int small_species, const DrumGeometry& drum, int bins = 100);
 
-// The ratio's random-mixture floor (analysis/segregation_floor.hpp): the small and large labels
-// shuffled over the small and large particles' axial positions, `draws` times. In a packed bed the
-// bins hold nearly equal numbers of particles, so the floor lies below the Poisson expression
-// sqrt(2 M / (pi N_s)) by up to sqrt(1 - p), p the small particles' number fraction; in a bed of
-// uniformly random positions it equals it.
+// The ratio's random-mixture floor (analysis/segregation_floor.hpp): `draws` random mixtures of
+// the frame's own small and large particles poured into its own bed. Each draw takes the labels in
+// a random order and lays the particles along the axis by their volume (`species_volume` per
+// species), each bin receiving the stretch of particles that fills the solid volume it holds in
+// the frame. A mixture keeps the counts and the bed's real unevenness along the axis (its ends, its
+// heaps), while a segregated composition does not raise it. Shuffling the labels over the
+// particles' places instead would: a small-rich bin holds more particles than a large-rich bin of
+// the same volume, so that floor follows the segregation it should measure (~0.8 for pure bands of
+// spheres 1:2). For an even bed of one size the floor is the hypergeometric one; with sizes 1:2 at
+// equal mass, above the Poisson sqrt(2 M / (pi N_s)) (each large displaces 8 small).
 SegregationFloor axial_segregation_floor(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
-                                         int small_species, int large_species, const DrumGeometry& drum, int bins = 100,
-                                         int draws = 200, std::uint64_t seed = 1);
+                                         int small_species, int large_species, const std::vector<double>& species_volume,
+                                         const DrumGeometry& drum, int bins = 100, int draws = 200, std::uint64_t seed = 1);
 
 // Centres of the `bins` axial bins, measured from the end plate at axial = 0 (m).
 std::vector<double> axial_bin_centers(const DrumGeometry& drum, int bins);

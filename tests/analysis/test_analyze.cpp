@@ -119,11 +119,12 @@ TEST_F(Analyze, WritesAnalysisFileAndCsvs) {
   EXPECT_GT(ratio[2], ratio[0]);  // bands vs mixture
   // Each frame's floor is the shuffled-label floor of its own particles, seeded by the frame.
   const auto floor_mean = read_doubles(h5, "/axial_segregation/floor_mean");
+  const std::vector<double> volumes = read_doubles(h5, "/species/volume");  // as the analysis computed them
   ASSERT_EQ(floor_mean.size(), 3u);
   for (int k = 0; k < 3; ++k)
     EXPECT_DOUBLE_EQ(floor_mean[k],
-                     axial_segregation_floor(t.frames[k].position, t.frames[k].species, 0, 1, d, 100, 200, std::uint64_t(k) + 1).mean);
-  EXPECT_GT(ratio[2], read_doubles(h5, "/axial_segregation/floor_hi95")[2]);  // the bands stand above their band
+                     axial_segregation_floor(t.frames[k].position, t.frames[k].species, 0, 1, volumes, d, 100, 200, std::uint64_t(k) + 1).mean);
+  EXPECT_LT(ratio[0], read_doubles(h5, "/axial_segregation/floor_hi95")[0]);  // the mixed frame reads inside its band
   std::vector<hsize_t> dims;
   const auto mass = read_doubles(h5, "/space_time/total_mass", &dims);
   ASSERT_EQ(dims.size(), 2u);

@@ -101,93 +101,95 @@ TEST(AxialSegregation, NoSmallParticlesIsNaNAndBadInputThrows) {
   EXPECT_THROW(axial_segregation(p, s, 0, bad, 10), Error);
 }
 
-// ---- the Monte Carlo floor (labels shuffled over the positions) ----
+// ---- the Monte Carlo floor (small particles placed along the bed's own volume) ----
 
 namespace {
-// N_s small and N_l large particles at `positions`, the labels in a random order.
-std::vector<std::int32_t> random_labels(std::size_t ns, std::size_t nl, std::mt19937_64& rng) {
-  std::vector<std::int32_t> s(ns, 0);
-  s.resize(ns + nl, 1);
-  std::shuffle(s.begin(), s.end(), rng);
-  return s;
-}
+const std::vector<double> kVolumes{1.0, 8.0};  // small, large: the sizes 1:2 of the thesis's Run B
 
-// The floor expected from a bed's own bin totals n_k: a bin's small count has mean p n_k and, the
-// labels being drawn without replacement, variance n_k p (1 - p) (N - n_k) / (N - 1); its
-// |deviation| from N_s / M is a folded normal (Gaussian limit of the hypergeometric).
-double folded_normal_floor(const std::vector<double>& totals, double ns, double n) {
-  const double p = ns / n, mu = ns / double(totals.size());
-  double sum = 0;
-  for (double nk : totals) {
-    const double d = p * nk - mu, sd = std::sqrt(nk * p * (1 - p) * (n - nk) / (n - 1));
-    sum += sd > 0 ? sd * std::sqrt(2 / M_PI) * std::exp(-d * d / (2 * sd * sd)) + d * std::erf(d / (sd * std::sqrt(2.0))) : std::abs(d);
+// A packed bed along the axis: bin k is filled with particles to a volume of `fill(k)` small
+// volumes, each particle small with probability p_small (by number) or, with `banded`, small in
+// the first half of the bins and large in the second.
+struct Bed {
+  std::vector<Vec3d> p;
+  std::vector<std::int32_t> s;
+  std::vector<double> w;  // each bin's share of the volume
+  int ns = 0;
+};
+Bed packed_bed(int M, double (*fill)(int), double p_small, bool banded, std::mt19937_64& rng) {
+  Bed b;
+  std::bernoulli_distribution small(p_small);
+  std::uniform_real_distribution<double> u(0, 1);
+  const double l = drum().length;
+  double total = 0;
+  for (int k = 0; k < M; ++k) {
+    double v = 0;
+    while (v < fill(k)) {
+      const int sp = banded ? (k < M / 2 ? 0 : 1) : (small(rng) ? 0 : 1);
+      b.p.push_back(synth::world_point(kFrame, (k + u(rng)) * l / M, 0.01, -0.02));
+      b.s.push_back(sp);
+      v += kVolumes[sp];
+      b.ns += sp == 0;
+    }
+    b.w.push_back(v);
+    total += v;
   }
-  return sum / double(totals.size()) / mu;
+  for (double& x : b.w) x /= total;
+  return b;
 }
-
-std::vector<double> bin_totals(const std::vector<Vec3d>& p, int M) {
-  const std::vector<std::int32_t> all(p.size(), 0);
-  std::vector<double> t = axial_segregation(p, all, 0, drum(), M).small_per_length;
-  for (double& x : t) x *= drum().length / M;
-  return t;
-}
+double even(int) { return 400; }
+double heaped(int k) { return k % 20 < 10 ? 300 : 500; }
 }  // namespace
 
-// Uniformly random positions: the bins' totals are Poisson, and on average over positions the
-// floor is the Poisson expression sqrt(2 M / (pi N_s)) = 0.0564; for this one set of positions it
-// follows their realised totals (whose variance is that of Poisson within sqrt(2 / M) = 14%, so
-// ~6% in the floor): measured 0.0608 against the folded-normal expectation 0.0610 from the
-// totals (-0.3%). Bound 2%: the draws' spread is 0.4%, the Gaussian approximation of counts of
-// ~200 about 1%. A random labelling reads inside the band.
-TEST(AxialSegregation, FloorOfRandomPositionsFollowsTheBinTotals) {
+// A packed random mixture: each bin filled to 400 small volumes by particles drawn at random, 8/9
+// small by number (Run B's sizes 1:2 at equal mass). Each such bed reads a different ratio. The
+// floor of one of them is measured against 200 beds drawn afresh:
+// - its mean against theirs (0.0836, 48% above the Poisson value 0.0565: each large displaces 8
+//   small): measured 0.0840, +0.5%; bound 3% (the fresh beds' mean is known to ~0.8%, the floor's
+//   draws to ~0.7%, and the floor lays whole particles along the bed where the fresh beds fill
+//   each bin up to its volume);
+// - its band against their spread: 95% of the fresh beds should read inside it (measured below).
+// A bed heaped along the axis (bins of 300 and 500 in blocks of 10) keeps its unevenness in the
+// floor (0.25 instead of 0.084).
+TEST(AxialSegregation, FloorOfAPackedMixtureIsItsRandomBed) {
   std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> z(0, drum().length);
-  const int ns = 20000, nl = 2500, M = 100;
-  std::vector<Vec3d> p;
-  for (int i = 0; i < ns + nl; ++i) {
-    const auto xy = synth::uniform_in_disc(rng, drum().radius);
-    p.push_back(synth::world_point(kFrame, z(rng), xy[0], xy[1]));
+  const int M = 100;
+  for (auto fill : {even, heaped}) {
+    const Bed b = packed_bed(M, fill, 8.0 / 9.0, false, rng);
+    const SegregationFloor f = axial_segregation_floor(b.p, b.s, 0, 1, kVolumes, drum(), M, 200, 3);
+    const double ratio = axial_segregation(b.p, b.s, 0, drum(), M).ratio;
+    double fresh = 0;
+    int inside = 0;
+    for (int k = 0; k < 200; ++k) {
+      const Bed c = packed_bed(M, fill, 8.0 / 9.0, false, rng);
+      const double r = axial_segregation(c.p, c.s, 0, drum(), M).ratio;
+      fresh += r / 200;
+      inside += r >= f.lo && r <= f.hi;
+    }
+    std::printf("[measured] packed mixture (%s): ratio %.4f, floor %.4f [%.4f, %.4f], fresh beds %.4f (%d of 200 inside the band), "
+                "Poisson %.4f\n",
+                fill == even ? "even" : "heaped", ratio, f.mean, f.lo, f.hi, fresh, inside, std::sqrt(2.0 * M / (M_PI * b.ns)));
+    EXPECT_EQ(f.draws, 200);
+    EXPECT_NEAR(f.mean, fresh, 0.03 * fresh);
+    EXPECT_GE(inside, 180);  // 95% of 200 expected, binomial sd 3: 180 is 3.3 sd below, 198 above
+    EXPECT_LE(inside, 198);
+    EXPECT_LT(ratio, f.hi);
   }
-  const auto s = random_labels(ns, nl, rng);
-  const SegregationFloor f = axial_segregation_floor(p, s, 0, 1, drum(), M, 200, 3);
-  const double ratio = axial_segregation(p, s, 0, drum(), M).ratio;
-  const double expected = folded_normal_floor(bin_totals(p, M), ns, ns + nl);
-  const double poisson = std::sqrt(2.0 * M / (M_PI * ns));
-  std::printf("[measured] random positions: ratio %.4f, floor %.4f [%.4f, %.4f], from the bin totals %.4f, Poisson %.4f\n", ratio,
-              f.mean, f.lo, f.hi, expected, poisson);
-  EXPECT_EQ(f.draws, 200);
-  EXPECT_NEAR(f.mean, expected, 0.02 * expected);
-  EXPECT_NEAR(f.mean, poisson, 0.15 * poisson);  // 2.5 standard deviations of the totals' effect
-  EXPECT_GT(ratio, f.lo);
-  EXPECT_LT(ratio, f.hi);
 }
 
-// A packed bed holds nearly the same number of particles in every bin. With exactly n = 225 per
-// bin, a bin's small count is hypergeometric, variance n p (1 - p) (N - n) / (N - 1), p = 8/9
-// small by number, and the floor is sqrt(2/pi) sqrt(that) / (N_s / M) = 0.0186: a third of the
-// Poisson expression (0.0564), which would hide a ratio twice the true floor. Measured 0.0186
-// against 0.0187 from the bin totals (-0.5%; the Gaussian limit of a count of sd 4.7 is within 1%);
-// bound 3%, the draws' own spread being 0.5%.
-TEST(AxialSegregation, FloorOfPackedBedIsBelowPoisson) {
+// Pure bands in a bed of even volume: small particles fill the first half of the bins, large ones
+// the second (400 small volumes a bin, so 400 small or 50 large particles). The ratio is 1; the
+// floor stays the even bed's, though the small half holds 8 times as many particles a bin (labels
+// shuffled over the places would read ~0.8 here).
+TEST(AxialSegregation, FloorIsNotRaisedBySegregation) {
   std::mt19937_64 rng(11);
-  const int M = 100, per_bin = 225, ns = 20000, nl = 2500;
-  const double l = drum().length;
-  std::vector<Vec3d> p;
-  for (int k = 0; k < M; ++k)
-    for (int j = 0; j < per_bin; ++j) p.push_back(synth::world_point(kFrame, (k + (j + 0.5) / per_bin) * l / M, 0.01, -0.02));
-  const auto s = random_labels(ns, nl, rng);
-  const SegregationFloor f = axial_segregation_floor(p, s, 0, 1, drum(), M, 200, 5);
-  const double ratio = axial_segregation(p, s, 0, drum(), M).ratio;
-  const double expected = folded_normal_floor(bin_totals(p, M), ns, ns + nl);
-  std::printf("[measured] packed bed: ratio %.4f, floor %.4f [%.4f, %.4f], hypergeometric %.4f, Poisson %.4f\n", ratio, f.mean, f.lo,
-              f.hi, expected, std::sqrt(2.0 * M / (M_PI * ns)));
-  EXPECT_NEAR(f.mean, expected, 0.03 * expected);
-  EXPECT_GT(ratio, f.lo);
-  EXPECT_LT(ratio, f.hi);
-  // Pure bands of the same positions read 1 (AlternatingPureBandsGiveOne), far above the band.
-  std::vector<std::int32_t> banded(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) banded[i] = (i / per_bin / 10) % 2 == 0 ? 0 : 1;
-  EXPECT_NEAR(axial_segregation(p, banded, 0, drum(), M).ratio, 1.0, 1e-12);
-  EXPECT_LT(axial_segregation_floor(p, banded, 0, 1, drum(), M, 50, 5).hi, 0.1);
-  EXPECT_THROW(axial_segregation_floor(p, s, 0, 1, drum(), M, 0, 5), Error);
+  const int M = 100;
+  const Bed b = packed_bed(M, even, 1.0, true, rng);
+  const SegregationFloor f = axial_segregation_floor(b.p, b.s, 0, 1, kVolumes, drum(), M, 200, 5);
+  const double ratio = axial_segregation(b.p, b.s, 0, drum(), M).ratio;
+  std::printf("[measured] pure bands: ratio %.4f, floor %.4f [%.4f, %.4f]\n", ratio, f.mean, f.lo, f.hi);
+  EXPECT_NEAR(ratio, 1.0, 1e-12);
+  EXPECT_LT(f.hi, 0.12);
+  EXPECT_GT(f.lo, 0.02);
+  EXPECT_THROW(axial_segregation_floor(b.p, b.s, 0, 1, kVolumes, drum(), M, 0, 5), Error);
+  EXPECT_THROW(axial_segregation_floor(b.p, b.s, 0, 1, {1.0}, drum(), M, 10, 5), Error);
 }
