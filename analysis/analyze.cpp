@@ -187,7 +187,7 @@ void measure_one_frame(Measures& m, const RunSetup& run, const AnalyzeOptions& o
   shared.disc_radius = run.shared_radius;
   const bool floors = binary && opt.floor_draws > 0;
   const SegregationFloor fl = floors ? radial_segregation_floor(pos, sp, small, large, drum, gravity, opt.radial_segregation, opt.floor_draws,
-                                                                std::uint64_t(k) + 1)
+                                                                std::uint64_t(k) + 1, run.volumes)
                                      : SegregationFloor{kNaN, kNaN, kNaN, 0};
   ser.floor_mean.push_back(fl.mean);
   ser.floor_lo.push_back(fl.lo);
@@ -195,7 +195,8 @@ void measure_one_frame(Measures& m, const RunSetup& run, const AnalyzeOptions& o
   const bool has_shared = binary && run.shared_radius > 0;
   ser.shared_index.push_back(has_shared ? radial_segregation_index(pos, sp, small, large, drum, gravity, shared).index : kNaN);
   const SegregationFloor sf = floors && has_shared
-                                  ? radial_segregation_floor(pos, sp, small, large, drum, gravity, shared, opt.floor_draws, std::uint64_t(k) + 1)
+                                  ? radial_segregation_floor(pos, sp, small, large, drum, gravity, shared, opt.floor_draws, std::uint64_t(k) + 1,
+                                                             run.volumes)
                                   : SegregationFloor{kNaN, kNaN, kNaN, 0};
   ser.shared_floor_mean.push_back(sf.mean);
   ser.shared_floor_lo.push_back(sf.lo);

@@ -84,15 +84,40 @@ RadialSegregation radial_segregation_index(const std::vector<Vec3d>& positions, 
 
 SegregationFloor radial_segregation_floor(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species, int small_species,
                                           int large_species, const DrumGeometry& drum, const Vec3d& gravity,
-                                          const RadialSegregationOptions& opt, int draws, std::uint64_t seed) {
+                                          const RadialSegregationOptions& opt, int draws, std::uint64_t seed,
+                                          const std::vector<double>& species_volume) {
   if (draws < 1) throw Error("radial segregation floor draws", "is " + std::to_string(draws), ">= 1");
   Cells c = cells_of(positions, species, small_species, large_species, drum, gravity, opt);
   std::vector<double> values, counts;
   std::mt19937_64 rng(seed);
   const int ncells = opt.radial_bins * opt.angular_bins;
+  if (species_volume.empty()) {
+    for (int d = 0; d < draws; ++d) {
+      std::shuffle(c.small.begin(), c.small.end(), rng);
+      values.push_back(index_of(c.cell, c.small, ncells, c.R, counts).index);
+    }
+    return floor_of_draws(std::move(values));
+  }
+  for (int s : {small_species, large_species})
+    if (s < 0 || std::size_t(s) >= species_volume.size() || !(species_volume[std::size_t(s)] > 0))
+      throw Error("radial_segregation_floor", "species " + std::to_string(s) + " has no volume", "a volume > 0 for the small and large species");
+  const double v_small = species_volume[std::size_t(small_species)], v_large = species_volume[std::size_t(large_species)];
+  // The cells' solid volume in this frame, cumulative over the cells in index order.
+  std::vector<double> upto(std::size_t(ncells), 0.0);
+  for (std::size_t k = 0; k < c.cell.size(); ++k) upto[std::size_t(c.cell[k])] += c.small[k] ? v_small : v_large;
+  for (int k = 1; k < ncells; ++k) upto[std::size_t(k)] += upto[std::size_t(k - 1)];
+  std::vector<int> laid(c.cell.size());
   for (int d = 0; d < draws; ++d) {
     std::shuffle(c.small.begin(), c.small.end(), rng);
-    values.push_back(index_of(c.cell, c.small, ncells, c.R, counts).index);
+    double at = 0;
+    int cell = 0;
+    for (std::size_t k = 0; k < c.small.size(); ++k) {
+      const double v = c.small[k] ? v_small : v_large;
+      while (cell + 1 < ncells && at + 0.5 * v > upto[std::size_t(cell)]) ++cell;
+      laid[k] = cell;
+      at += v;
+    }
+    values.push_back(index_of(laid, c.small, ncells, c.R, counts).index);
   }
   return floor_of_draws(std::move(values));
 }

@@ -40,11 +40,19 @@ RadialSegregation radial_segregation_index(const std::vector<Vec3d>& positions,
                                            int large_species, const DrumGeometry& drum, const Vec3d& gravity,
                                            const RadialSegregationOptions& options = {});
 
-// The index's random-mixture floor (analysis/segregation_floor.hpp): the small and large labels
-// shuffled over the small and large particles' positions, `draws` times.
+// The index's random-mixture floor (analysis/segregation_floor.hpp), `draws` random mixtures of the
+// frame's small and large particles:
+// - with `species_volume` (per species, as tumbler analyze passes it): the labels in a random order
+//   laid into the cells by volume, each cell receiving the stretch of particles that fills the
+//   solid volume it holds in the frame. A packed mixture of unequal sizes is drawn as it packs: a
+//   large particle takes the room of several small ones, so a cell's composition varies more than
+//   its particle count alone would say;
+// - without: the labels shuffled over the particles' places (each cell keeps its count), which
+//   is the mixture of particles of one size, or of points.
 SegregationFloor radial_segregation_floor(const std::vector<Vec3d>& positions, const std::vector<std::int32_t>& species,
                                           int small_species, int large_species, const DrumGeometry& drum, const Vec3d& gravity,
-                                          const RadialSegregationOptions& options = {}, int draws = 200, std::uint64_t seed = 1);
+                                          const RadialSegregationOptions& options = {}, int draws = 200, std::uint64_t seed = 1,
+                                          const std::vector<double>& species_volume = {});
 
 // The radius within which both species' centres can lie: R minus the larger of the two species'
 // closest approach to the mantle (for a convex body, its smallest semi-axis; a sphere's radius).

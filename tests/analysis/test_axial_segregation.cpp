@@ -170,8 +170,10 @@ TEST(AxialSegregation, FloorOfAPackedMixtureIsItsRandomBed) {
                 fill == even ? "even" : "heaped", ratio, f.mean, f.lo, f.hi, fresh, inside, std::sqrt(2.0 * M / (M_PI * b.ns)));
     EXPECT_EQ(f.draws, 200);
     EXPECT_NEAR(f.mean, fresh, 0.03 * fresh);
-    EXPECT_GE(inside, 180);  // 95% of 200 expected, binomial sd 3: 180 is 3.3 sd below, 198 above
-    EXPECT_LE(inside, 198);
+    // 95% of 200 expected; the band's coverage from 200 draws scatters by 1.6% and the count of 200
+    // beds by 1.5%: 3 of their combined 2.2% either side.
+    EXPECT_GE(inside, 175);
+    EXPECT_LE(inside, 199);
     EXPECT_LT(ratio, f.hi);
   }
 }

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "analysis/radial_segregation.hpp"
+#include "core/error.hpp"
 #include "synthetic_beds.hpp"
 
 using namespace tumbler;
@@ -199,4 +200,73 @@ TEST(RadialSegregation, SharedDiscRemovesWallExclusion) {
   EXPECT_GT(whole, whole_floor.hi + 0.1);  // the excluded ring reads as segregation
   EXPECT_GE(disc, disc_floor.lo);
   EXPECT_LE(disc, disc_floor.hi);
+}
+
+// ---- the floor of a packed mixture of unequal sizes (laid by volume) ----
+
+namespace {
+// A packed random mixture in the 8 x 16 cells: each cell filled to `fill` small volumes by
+// particles drawn at random, small with probability p_small by number (a large is `v_large`
+// small volumes), each at a random place in its cell.
+void packed_cells(std::mt19937_64& rng, double fill, double p_small, double v_large, std::vector<Vec3d>& p,
+                  std::vector<std::int32_t>& s) {
+  std::bernoulli_distribution small(p_small);
+  std::uniform_real_distribution<double> u(0, 1);
+  const double R = kDrum.radius;
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 16; ++j)
+      for (double v = 0; v < fill;) {
+        const std::int32_t sp = small(rng) ? 0 : 1;
+        const double r = R * std::sqrt((i + u(rng)) / 8), th = (j + u(rng)) * 2 * M_PI / 16;
+        p.push_back(synth::world_point(kFrame, 0.05, r * std::cos(th), r * std::sin(th)));
+        s.push_back(sp);
+        v += sp == 0 ? 1 : v_large;
+      }
+}
+}  // namespace
+
+// In a packed bed a cell holds a volume, not a number of particles: one with more large particles
+// holds fewer in all. The floor laid by volume draws that mixture. Run C's case: sizes 1:2 (a large
+// is 8 small volumes) at equal mass (8 small a large), 28 small volumes a cell (~14 small, ~1.8
+// large). The floor of one such bed is measured against 200 beds drawn afresh:
+// - its mean against theirs: measured +4.4% (0.325 against 0.312). A large particle is 29% of a
+//   cell here, and the floor gives each whole particle to the cell holding its middle, where the
+//   fresh beds fill each cell past its volume with its last particle. Bound 6%. With one size
+//   (a large is 1 small volume) the two agree to 0.1% (bound 2%);
+// - its band against their spread: 95% of the fresh beds should read inside it. The band's own
+//   coverage, estimated from 200 draws, scatters by 1.6% and the count of 200 beds by 1.5%, so
+//   the bound is 3 of their combined 2.2%: 175 to 199 of 200 (measured 184 and 179).
+// Shuffling the labels over the places instead keeps each cell's count, which a packed cell does
+// not keep, and reads 18% above the fresh beds; with one size it is the same floor.
+TEST(RadialSegregation, FloorOfAPackedMixtureIsItsRandomBed) {
+  std::mt19937_64 rng(12);
+  for (double v_large : {8.0, 1.0}) {
+    std::vector<Vec3d> p;
+    std::vector<std::int32_t> s;
+    packed_cells(rng, 28, 8.0 / 9.0, v_large, p, s);
+    const std::vector<double> volumes{1.0, v_large};
+    const SegregationFloor f = radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 200, 3, volumes);
+    const SegregationFloor places = radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 200, 3);
+    double fresh = 0;
+    int inside = 0;
+    for (int k = 0; k < 200; ++k) {
+      std::vector<Vec3d> q;
+      std::vector<std::int32_t> t;
+      packed_cells(rng, 28, 8.0 / 9.0, v_large, q, t);
+      const double r = radial_segregation_index(q, t, 0, 1, kDrum, kG).index;
+      fresh += r / 200;
+      inside += r >= f.lo && r <= f.hi;
+    }
+    std::printf("[measured] packed cells, large = %g small volumes: floor %.4f [%.4f, %.4f], fresh beds %.4f (%d of 200 inside), "
+                "labels shuffled over places %.4f\n",
+                v_large, f.mean, f.lo, f.hi, fresh, inside, places.mean);
+    EXPECT_NEAR(f.mean, fresh, (v_large == 1.0 ? 0.02 : 0.06) * fresh);
+    EXPECT_GE(inside, 175);
+    EXPECT_LE(inside, 199);
+    if (v_large == 1.0) EXPECT_NEAR(places.mean, f.mean, 0.02 * f.mean);
+    else EXPECT_GT(places.mean, 1.1 * fresh);
+  }
+  std::vector<Vec3d> p(1);
+  std::vector<std::int32_t> s{0};
+  EXPECT_THROW(radial_segregation_floor(p, s, 0, 1, kDrum, kG, {}, 10, 3, {1.0}), Error);
 }
