@@ -33,8 +33,11 @@ for its size does not count as segregation.
   run_b_bed_space_time_small.png / .csv small-particle mass fraction per axial bin against turns
                                         (fig. 4.4)
   run_b_bed_space_time_mass.png / .csv  total mass per axial bin against turns (fig. 4.5)
-  run_b_bed_angle_of_repose.png / .csv  each size's angle of repose against turns (fig. 4.6)
-  run_b_bed_side_view.png               the bed seen from the side, when the drum starts and at the end
+  run_b_bed_angle_of_repose.png / .csv  each size's angle of repose against turns, over the whole bed and
+                                        in its own bands (run_b_bed_band_angles.csv) (fig. 4.6)
+  run_b_bed_profile.csv                 the small fraction along the axis over the first and last 5 turns
+  run_b_bed_blocks.csv                  the ratio, its floor and each size's angle over blocks of 5 turns
+  run_b_bed_side_view.png               the bed seen from above, when the drum starts and at the end
   runs.csv                              per run: what was reached and the quoted numbers
 
 Needs numpy, h5py, scipy and matplotlib (Debian: python3-{numpy,h5py,scipy,matplotlib}, for
@@ -471,6 +474,14 @@ def run_b(runs, out, summary):
                   ["time_s", "revolutions"] + [f"{c:.4f}" for c in centres],
                   ([t, r] + [float(x) for x in row] for t, r, row in zip(a.t, a.rev, data)))
 
+    # Each size's angle in its own bands, once there are bands (fig. 4.6).
+    bands = band_angles(d, a, small_frac, centres, turning)
+    write_csv(out, "run_b_bed_band_angles.csv",
+              "Run B at the thesis's bed: the angle of repose (deg) of the particles in the axial bins that are nearly pure small\n"
+              "(small mass fraction >= 0.8) and nearly pure large (<= 0.3) in each frame, with the bins' counts (of 100); the same\n"
+              "fit over every particle beside tumbler analyze's angle_all, as a check of the fit",
+              ["time_s", "revolutions", "small_bins", "large_bins", "angle_small_bands_deg", "angle_large_bands_deg",
+               "angle_all_refit_deg", "angle_all_analyze_deg"], bands)
     small, large = a.small, a.large
     write_csv(out, "run_b_bed_angle_of_repose.csv",
               "Run B at the thesis's bed: dynamic angle of repose of the free surface (deg), all particles and each size's own surface",
@@ -479,30 +490,101 @@ def run_b(runs, out, summary):
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
     ax.plot(a.rev[turning], a.angle_species[turning, small], lw=1, label="small")
     ax.plot(a.rev[turning], a.angle_species[turning, large], lw=1, label="large")
+    if bands:
+        bb = np.array([r[:6] for r in bands], dtype=float)
+        ax.plot(bb[:, 1], bb[:, 4], "--", lw=1, color="C0", label="small bands (small fraction ≥ 0.8)")
+        ax.plot(bb[:, 1], bb[:, 5], "--", lw=1, color="C1", label="large bands (small fraction ≤ 0.3)")
     ax.set_xlabel("revolutions")
     ax.set_ylabel("dynamic angle of repose (°)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     save(fig, out, "run_b_bed_angle_of_repose.png")
 
     # Block means over 5 turns of the ratio, its floor and each size's angle.
     blocks = []
+    bb = np.array([r[:6] for r in bands], dtype=float) if bands else np.zeros((0, 6))
     b = 0.0
     while b < a.rev[-1]:
         sel = turning & (a.rev >= b) & (a.rev < b + 5)
+        bsel = (bb[:, 1] >= b) & (bb[:, 1] < b + 5)
         if sel.sum() >= 2:
             blocks.append((b, min(b + 5, a.rev[-1]), ax_["ratio"][sel].mean(), ax_["floor_mean"][sel].mean(),
                            ax_["floor_hi95"][sel].mean(), np.nanmean(a.angle_species[sel, small]),
-                           np.nanmean(a.angle_species[sel, large])))
+                           np.nanmean(a.angle_species[sel, large]),
+                           np.nanmean(bb[bsel, 4]) if bsel.any() else np.nan, np.nanmean(bb[bsel, 5]) if bsel.any() else np.nan))
         b += 5
     write_csv(out, "run_b_bed_blocks.csv",
               "Run B at the thesis's bed: means over blocks of 5 revolutions (frames while turning)",
-              ["first_rev", "last_rev", "ratio", "floor_mean", "floor_hi95", "angle_small_deg", "angle_large_deg"], blocks)
+              ["first_rev", "last_rev", "ratio", "floor_mean", "floor_hi95", "angle_small_deg", "angle_large_deg",
+               "angle_small_bands_deg", "angle_large_bands_deg"], blocks)
     k0 = int(np.argmax(turning)) if turning.any() else 0
-    summary["run_b_bed"] = {"time_reached_s": a.t[-1], "revolutions": a.rev[-1], "start_ratio": ax_["ratio"][k0],
-                            "start_floor_hi95": ax_["floor_hi95"][k0], "last_block_ratio": blocks[-1][2] if blocks else np.nan,
+    # Along the axis over the last 5 turns: the small fraction's range over the bins (bands) and
+    # the total mass's spread over the bins (fig. 4.5: uniform).
+    last5 = turning & (a.rev > a.rev[-1] - 5)
+    first5 = turning & (a.rev <= a.rev[k0] + 5)
+    prof_last = np.nanmean(small_frac[last5], axis=0) if last5.any() else np.full(len(centres), np.nan)
+    prof_first = np.nanmean(small_frac[first5], axis=0) if first5.any() else np.full(len(centres), np.nan)
+    mass_cv = float(np.mean([np.std(m) / np.mean(m) for m in total[last5]])) if last5.any() else np.nan
+    write_csv(out, "run_b_bed_profile.csv",
+              "Run B at the thesis's bed: small-particle mass fraction per axial bin, mean over the first 5 and the last 5 turns",
+              ["axial_m", "small_fraction_first_5_turns", "small_fraction_last_5_turns"], zip(centres, prof_first, prof_last))
+    summary["run_b_bed"] = {"small_fraction_min_last5": float(np.nanmin(prof_last)), "small_fraction_max_last5": float(np.nanmax(prof_last)),
+                            "small_fraction_min_first5": float(np.nanmin(prof_first)), "small_fraction_max_first5": float(np.nanmax(prof_first)),
+                            "total_mass_cv_last5": mass_cv, "time_reached_s": a.t[-1], "revolutions": a.rev[-1], "start_ratio": ax_["ratio"][k0],
+                            "start_floor_mean": ax_["floor_mean"][k0], "start_floor_hi95": ax_["floor_hi95"][k0], "last_block_ratio": blocks[-1][2] if blocks else np.nan,
                             "last_block_floor": blocks[-1][3] if blocks else np.nan,
                             "angle_large_minus_small_last_block": blocks[-1][6] - blocks[-1][5] if blocks else np.nan}
     side_view(d, out, k0)
+
+
+def surface_angle(x, h, sel, R, fit_fraction=0.6, bin_width_fraction=0.05, top_count=3, min_bins=3):
+    """The free surface's angle (deg) as tumbler analyze fits it (analysis/angle_of_repose.hpp): the
+    bed's extent from all particles (0.5-99.5% of x), its central fit_fraction cut into bins
+    ~bin_width_fraction R wide, in each bin the mean (x, height) of the top_count highest selected
+    centres, and a least-squares line through them."""
+    lo, hi = np.percentile(x, [0.5, 99.5])
+    margin = 0.5 * (1 - fit_fraction) * (hi - lo)
+    a, b = lo + margin, hi - margin
+    nb = max(1, int(round((b - a) / (bin_width_fraction * R))))
+    edges = np.linspace(a, b, nb + 1)
+    px, ph = [], []
+    xs, hs = x[sel], h[sel]
+    for k in range(nb):
+        m = (xs >= edges[k]) & (xs < edges[k + 1])
+        if not m.any():
+            continue
+        top = np.argsort(hs[m])[-top_count:]
+        px.append(xs[m][top].mean())
+        ph.append(hs[m][top].mean())
+    if len(px) < min_bins:
+        return np.nan
+    return float(np.degrees(np.arctan(np.polyfit(px, ph, 1)[0])))
+
+
+def band_angles(run_dir, a, small_frac, centres, turning):
+    """Each size's angle of repose in its own bands (the thesis's fig. 4.6): per frame, the free
+    surface of the particles in the axial bins that are nearly pure small (small mass fraction
+    >= 0.8) and of those nearly pure large (<= 0.3), fitted as tumbler analyze fits a surface;
+    and the same fit over every particle, to check against tumbler analyze's own angle."""
+    path = os.path.join(run_dir, "trajectory.h5")
+    with h5py.File(os.path.join(run_dir, "analysis", "analysis.h5"), "r") as f:
+        e_x, e_up = f.attrs["e_x"], f.attrs["e_up"]
+        centre, axis = f["drum"].attrs["center"], f["drum"].attrs["axis"]
+    rows = []
+    with h5py.File(path, "r") as f:
+        for k in range(len(a.t)):
+            if not turning[k]:
+                continue
+            g = f["frames/%06d" % k]
+            rel = g["position"][()] - centre
+            x, h = rel @ e_x, rel @ e_up
+            axial = rel @ axis + 0.5 * a.L
+            b = np.clip((axial / a.L * len(centres)).astype(int), 0, len(centres) - 1)
+            small_bins, large_bins = small_frac[k] >= 0.8, small_frac[k] <= 0.3
+            rows.append((a.t[k], a.rev[k], int(small_bins.sum()), int(large_bins.sum()),
+                         surface_angle(x, h, small_bins[b], a.R) if small_bins.sum() >= 3 else np.nan,
+                         surface_angle(x, h, large_bins[b], a.R) if large_bins.sum() >= 3 else np.nan,
+                         surface_angle(x, h, np.ones(len(x), bool), a.R), a.angle_all[k]))
+    return rows
 
 
 def side_view(run_dir, out, first):
