@@ -28,11 +28,7 @@ namespace tumbler {
 namespace {
 
 #ifdef TUMBLER_MPIEXEC
-// odls_base_sigkill_timeout: Open MPI sends SIGKILL 1 s after the SIGTERM it passes on for Ctrl-C,
-// which on a loaded machine can come before the ranks reach the step's end and write the stop's
-// checkpoint (seen once, with two other ranks busy beside the tests); 30 s leaves them the time.
-const std::string kMpi = std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
-                                     "OMPI_MCA_odls_base_sigkill_timeout=30 OMP_NUM_THREADS=1 ") +
+const std::string kMpi = std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=1 ") +
                          TUMBLER_MPIEXEC + " -n ";
 #define NEEDS_MPI()
 #else
