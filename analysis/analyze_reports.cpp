@@ -203,8 +203,8 @@ void write_axial_csv(const CsvFrames& cf, int M, int draws) {
   Csv c(cf.out_dir / "axial_segregation.csv",
         {"axial segregation ratio, thesis eq. 4.1: (1/M) sum_k |n_k M / N_s - 1| over M axial bins", cf.roles_line,
          "axial bins: " + std::to_string(M),
-         fmt::format("floor: the ratio of {} random mixtures of the frame's particles (small and large labels shuffled over their "
-                     "positions): mean and central 95%",
+         fmt::format("floor: the ratio of {} random mixtures of the frame's particles (the small and large particles in a random "
+                     "order, laid into the axial bins by the solid volume each holds in the frame): mean and central 95%",
                      draws)},
         with(CsvFrames::lead_header(), {"axial_segregation_ratio", "floor_mean", "floor_lo95", "floor_hi95"}));
   const Series& ser = cf.ser;
@@ -265,8 +265,8 @@ void write_radial_segregation_csv(const CsvFrames& cf, const AnalyzeOptions& opt
          cf.roles_line,
          fmt::format("cells: {} rings x {} sectors; filled_area = area of cells holding a small or large particle",
                      opt.radial_segregation.radial_bins, opt.radial_segregation.angular_bins),
-         fmt::format("floor: the index of {} random mixtures of the frame's particles (small and large labels shuffled over their "
-                     "positions): mean and central 95%; shared: the index and its floor over the disc both species' centres can "
+         fmt::format("floor: the index of {} random mixtures of the frame's particles (the small and large particles in a random "
+                     "order, laid into the cells by the solid volume each holds in the frame): mean and central 95%; shared: the index and its floor over the disc both species' centres can "
                      "reach (R minus the larger smallest semi-axis), its equal-area rings ending there",
                      opt.floor_draws)},
         with(CsvFrames::lead_header(), {"radial_segregation_index", "filled_area_m2", "filled_cells", "gamma", "floor_mean", "floor_lo95",

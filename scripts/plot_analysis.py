@@ -49,6 +49,25 @@ def save(fig, out, name):
     plt.close(fig)
 
 
+def with_floor(ax, x, group, key, prefix, colour, label, band_label):
+    """group[key] against x with its random-mixture floor group[prefix + floor_*]: the 95% band
+    shaded, its mean dotted."""
+    ax.plot(x, group[key][()], color=colour, label=label)
+    ax.fill_between(x, group[prefix + "floor_lo95"][()], group[prefix + "floor_hi95"][()], color=colour, alpha=0.2,
+                    label=band_label)
+    ax.plot(x, group[prefix + "floor_mean"][()], color=colour, ls=":", lw=1)
+
+
+def finish_floor_plot(fig, ax, out, name, xlabel, ylabel, title):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, name), dpi=110)
+    plt.close(fig)
+
+
 def line_plot(out, name, x, ys, xlabel, ylabel, title, ylim=None):
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for label, y in ys:
@@ -95,17 +114,9 @@ def main():
         if "floor_mean" in ax_g:
             # The ratio above its random-mixture floor (mean and 95% band of shuffled labels).
             fig, ax = plt.subplots(figsize=(7, 4))
-            ax.plot(rev, ax_g["ratio"][()], color="C0", label="axial segregation ratio")
-            ax.fill_between(rev, ax_g["floor_lo95"][()], ax_g["floor_hi95"][()], color="C0", alpha=0.2,
-                            label="random mixture, 95%")
-            ax.plot(rev, ax_g["floor_mean"][()], color="C0", ls=":", lw=1)
-            ax.set_xlabel("drum revolutions")
-            ax.set_ylabel("axial segregation ratio")
-            ax.set_title("Axial segregation (eq. 4.1) and its random-mixture floor")
-            ax.legend(fontsize=8)
-            fig.tight_layout()
-            fig.savefig(os.path.join(out, "axial_segregation.png"), dpi=110)
-            plt.close(fig)
+            with_floor(ax, rev, ax_g, "ratio", "", "C0", "axial segregation ratio", "random mixture, 95%")
+            finish_floor_plot(fig, ax, out, "axial_segregation.png", "drum revolutions", "axial segregation ratio",
+                              "Axial segregation (eq. 4.1) and its random-mixture floor")
         else:
             line_plot(out, "axial_segregation.png", rev, [("", ax_g["ratio"][()])],
                       "drum revolutions", "axial segregation ratio", "Axial segregation (eq. 4.1)")
@@ -127,20 +138,11 @@ def main():
             # The index above its random-mixture floor (mean and 95% band of shuffled labels), over
             # the drum and over the disc both species can reach.
             fig, ax = plt.subplots(figsize=(7, 4))
-            ax.plot(t, rs["index"][()], color="C0", label="index, whole drum")
-            ax.fill_between(t, rs["floor_lo95"][()], rs["floor_hi95"][()], color="C0", alpha=0.2, label="random mixture, 95%")
-            ax.plot(t, rs["floor_mean"][()], color="C0", ls=":", lw=1)
+            with_floor(ax, t, rs, "index", "", "C0", "index, whole drum", "random mixture, 95%")
             if "shared_index" in rs and np.isfinite(rs["shared_index"][()]).any():
-                ax.plot(t, rs["shared_index"][()], color="C1", label="index, disc both species reach")
-                ax.fill_between(t, rs["shared_floor_lo95"][()], rs["shared_floor_hi95"][()], color="C1", alpha=0.2)
-                ax.plot(t, rs["shared_floor_mean"][()], color="C1", ls=":", lw=1)
-            ax.set_xlabel("time (s)")
-            ax.set_ylabel("radial segregation index")
-            ax.set_title("Radial segregation (eq. 4.2) and its random-mixture floor")
-            ax.legend(fontsize=8)
-            fig.tight_layout()
-            fig.savefig(os.path.join(out, "radial_segregation.png"), dpi=110)
-            plt.close(fig)
+                with_floor(ax, t, rs, "shared_index", "shared_", "C1", "index, disc both species reach", None)
+            finish_floor_plot(fig, ax, out, "radial_segregation.png", "time (s)", "radial segregation index",
+                              "Radial segregation (eq. 4.2) and its random-mixture floor")
         else:
             line_plot(out, "radial_segregation.png", t, [("", rs["index"][()])], "time (s)",
                       "radial segregation index", "Radial segregation (eq. 4.2)")

@@ -8,9 +8,9 @@ RUNS_DIR holds the runs of scripts/reproduce (run_a, run_c_fill, run_b_bed), eac
 hand for one still running). OUT_DIR (default docs/thesis) receives small PNGs and, beside every
 figure, the CSV of what it draws. A figure whose run is absent is left as it is.
 
-Every segregation measure is set against its random-mixture floor: the same particles at the
-same places with the small and large labels shuffled over them, 200 draws a frame (mean and
-central 95%, docs/analysis.md). Run C's radial index is taken over the disc both species can
+Every segregation measure is set against its random-mixture floor: the frame's own small and
+large particles in a random order, laid into the cells or bins by the solid volume each holds,
+200 draws a frame (mean and central 95%, docs/analysis.md). Run C's radial index is taken over the disc both species can
 reach (r <= R minus the larger smallest semi-axis), so that the ring a large spheroid cannot enter
 for its size does not count as segregation.
 
@@ -83,6 +83,13 @@ def write_csv(out, name, comment, header, rows, digits=6):
         w.writerow(header)
         for r in rows:
             w.writerow([f"{x:.{digits}g}" if isinstance(x, (float, np.floating)) else x for x in r])
+
+
+def with_floor(ax, x, value, group, label):
+    """A measure against x with its random-mixture floor: the band (central 95%) shaded, its mean dotted."""
+    ax.plot(x, value, lw=1.2, label=label)
+    ax.fill_between(x, group["floor_lo95"], group["floor_hi95"], color="0.6", alpha=0.35, label="random mixture, 95%")
+    ax.plot(x, group["floor_mean"], ":", color="0.3", lw=1)
 
 
 def trend(t, v, start, block=BLOCK):
@@ -166,13 +173,11 @@ def run_a(runs, out, summary):
     rs = a.rs
     write_csv(out, "run_a_radial_index.csv",
               "Run A (thesis_run_a_reduced.toml): radial segregation index (eq. 4.2) over the drum and its random-mixture\n"
-              "floor (labels shuffled over the frame's particles, 200 draws: mean, central 95%); the drum turns from t = 1 s",
+              "floor (the frame's particles laid in a random order by volume, 200 draws: mean, central 95%); the drum turns from t = 1 s",
               ["time_s", "revolutions", "index", "floor_mean", "floor_lo95", "floor_hi95"],
               zip(a.t, a.rev, rs["index"], rs["floor_mean"], rs["floor_lo95"], rs["floor_hi95"]))
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
-    ax.plot(a.t, rs["index"], lw=1.2, label="Δ^seg")
-    ax.fill_between(a.t, rs["floor_lo95"], rs["floor_hi95"], color="0.6", alpha=0.35, label="random mixture, 95%")
-    ax.plot(a.t, rs["floor_mean"], ":", color="0.3", lw=1)
+    with_floor(ax, a.t, rs["index"], rs, "Δ^seg")
     ax.axvline(1.0, color="0.6", lw=0.8)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("radial segregation index")
@@ -256,7 +261,7 @@ def run_c(runs, out, summary):
     write_csv(out, "run_c_fill_radial_index.csv",
               "Run C at the thesis's fill (thesis_run_c_fill_ensemble.toml): radial segregation index (eq. 4.2) per member and\n"
               "frame, over the disc both species reach (shared_*) and over the drum, each with its random-mixture floor\n"
-              "(labels shuffled over the frame's particles, 200 draws: mean, central 95%); the drum turns from t = 1.5 s",
+              "(the frame's particles laid in a random order by volume, 200 draws: mean, central 95%); the drum turns from t = 1.5 s",
               ["mixture", "seed", "time_s", "revolutions", "shared_index", "shared_floor_mean", "shared_floor_lo95",
                "shared_floor_hi95", "index", "floor_mean", "floor_lo95", "floor_hi95"], rows, digits=4)
 
@@ -443,13 +448,11 @@ def run_b(runs, out, summary):
     ax_ = a.ax
     write_csv(out, "run_b_bed_axial.csv",
               "Run B at the thesis's bed (thesis_run_b_bed.toml): axial segregation ratio (eq. 4.1, 100 bins) and its\n"
-              "random-mixture floor (labels shuffled over the frame's particles, 200 draws: mean, central 95%)",
+              "random-mixture floor (the frame's particles laid in a random order by volume, 200 draws: mean, central 95%)",
               ["time_s", "revolutions", "ratio", "floor_mean", "floor_lo95", "floor_hi95"],
               zip(a.t, a.rev, ax_["ratio"], ax_["floor_mean"], ax_["floor_lo95"], ax_["floor_hi95"]))
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
-    ax.plot(a.rev, ax_["ratio"], lw=1.2, label="axial segregation ratio")
-    ax.fill_between(a.rev, ax_["floor_lo95"], ax_["floor_hi95"], color="0.6", alpha=0.35, label="random mixture, 95%")
-    ax.plot(a.rev, ax_["floor_mean"], ":", color="0.3", lw=1)
+    with_floor(ax, a.rev, ax_["ratio"], ax_, "axial segregation ratio")
     ax.set_xlabel("revolutions")
     ax.set_ylabel("axial segregation ratio Δ (eq. 4.1)")
     ax.set_title("Run B at the thesis's bed (L = 4 D)", fontsize=10)
