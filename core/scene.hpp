@@ -116,6 +116,17 @@ struct InsertionSpec {
   std::int64_t every_steps = 1000;   // steps between batches
   Vec3d velocity{0, 0, 0};           // initial velocity of inserted particles
   int max_attempts = 200;            // random placements tried per particle
+  // Growth in place: the particles are placed at grow_from x their size (every length: radius,
+  // semi-axes) and grow linearly to full size over grow_time (s) from t = 0, at their density
+  // (mass as the size cubed). 1 (the default) places them at full size.
+  double grow_from = 1.0;
+  double grow_time = 0.0;
+  bool grows() const { return grow_from < 1.0; }
+  // The particles' size as a fraction of full size at time t (s).
+  double growth_scale(double t) const {
+    if (!grows() || t >= grow_time) return 1.0;
+    return grow_from + (1.0 - grow_from) * (t / grow_time);
+  }
 };
 
 struct OutputSpec {

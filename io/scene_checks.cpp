@@ -136,6 +136,19 @@ void check_consistency(const Context& ctx, const toml::table& root, const Scene&
     const auto pts = region_hull_points(sc.insertion.region);
     if (sc.drum.enabled) check_region_inside_drum(where, pts, sc.drum);
     check_region_before_planes(where, pts, sc.planes);
+    if (sc.insertion.grows()) {
+      const std::string gw = ctx.where("insertion.grow_from", line_of(ins_t->get("grow_from")));
+      // Growth scales every particle of a species: a given particle would shrink with it.
+      if (!sc.particles.empty() || sc.initial_state.format != InitialStateSpec::Format::None)
+        throw Error(gw, "particles that grow in place cannot share the run with given particles ([[particle]], [initial_state]), "
+                        "which would shrink with them",
+                    "grow_from with inserted particles only, or the given particles without grow_from");
+      if (sc.drum.enabled && sc.drum.angular_velocity != 0 && sc.drum.start_time < sc.insertion.grow_time)
+        throw Error(gw,
+                    fmt::format("the drum starts turning at {} s, before the particles have grown (grow_time {} s)",
+                                num(sc.drum.start_time), num(sc.insertion.grow_time)),
+                    "wall.drum.start_time >= insertion.grow_time, so the drum turns a bed of full-size particles");
+    }
   }
 }
 

@@ -258,7 +258,7 @@ void read_insertion(const Section& root, Scene& sc) {
   const toml::table* t = root.table("insertion");
   if (!t) return;
   Section s(root.ctx(), *t, "insertion",
-            {"region", "total_count", "total_mass", "batch_size", "every_steps", "velocity", "max_attempts"});
+            {"region", "total_count", "total_mass", "batch_size", "every_steps", "velocity", "max_attempts", "grow_from", "grow_time"});
   InsertionSpec& in = sc.insertion;
   const toml::table* rt = s.table("region");
   if (!rt)
@@ -274,6 +274,19 @@ void read_insertion(const Section& root, Scene& sc) {
   in.every_steps = s.integer("every_steps", in.every_steps, 1);
   in.velocity = s.vec3("velocity", in.velocity, "m/s");
   in.max_attempts = int(s.integer("max_attempts", in.max_attempts, 1, std::numeric_limits<int>::max()));
+  in.grow_from = s.real("grow_from", in.grow_from, open_closed(0, 1), "");
+  in.grow_time = s.real("grow_time", in.grow_time, gt(0), "s");
+  const std::string grow_valid =
+      "grow_from (the start size as a fraction of full size, in (0, 1)) with grow_time (s, > 0), both or neither";
+  if (in.grows() && !s.has("grow_time")) s.missing("grow_time", grow_valid);
+  if (s.has("grow_time") && !in.grows())
+    s.fail("grow_time", s.has("grow_from") ? "grow_from = 1 places the particles at full size: there is nothing to grow"
+                                           : "grow_time without grow_from",
+           grow_valid);
+  // Growth scales every particle of a species, so it suits one placement of all of them at t = 0.
+  if (in.grows() && in.batch_size > 0 && (in.total_count < 0 || in.batch_size < in.total_count))
+    s.fail("batch_size", "particles that grow in place are placed in one batch (a later batch would start small beside grown ones)",
+           "no batch_size (all at once) with grow_from, or no grow_from with batches");
 }
 
 namespace {

@@ -73,6 +73,26 @@ void upload_species(const Scene& scene, const ModelTables& tables, bool has_sq, 
   Kokkos::deep_copy(d.pairs, hp);
 }
 
+// The species at `scale` x their size (particles that grow in place, [insertion] grow_from): a
+// smaller particle of the same density (lengths x s, mass x s^3, inertia x s^5), so that
+// landing and contact are as for particles of that size. The largest and smallest bounding
+// radii, which size the cells and the skin, stay the full ones.
+template <class Real, class Exec>
+void upload_species_scale(const ModelTables& tables, double scale, DeviceTables<Real, Exec>& d) {
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), d.species);
+  for (std::size_t k = 0; k < tables.species.size(); ++k) {
+    const auto& s = tables.species[k];
+    SpeciesParams<Real>& r = hs(k);
+    r.radius = Real(s.radius * scale);
+    r.a = Real(s.a * scale); r.b = Real(s.b * scale); r.c = Real(s.c * scale);
+    const double s3 = scale * scale * scale, s5 = s3 * scale * scale;
+    r.mass = Real(s.mass * s3); r.inv_mass = Real(s.inv_mass / s3);
+    for (int e = 0; e < 3; ++e) { r.inertia[e] = Real(s.inertia[e] * s5); r.inv_inertia[e] = Real(s.inv_inertia[e] / s5); }
+    r.turn_reach = r.radius * inertia_spread(r);
+  }
+  Kokkos::deep_copy(d.species, hs);
+}
+
 // Drum mantle and end plates first (wall slots 0..2), then planes, then meshes, whose triangles
 // are binned with boxes grown by `reach` (the largest bounding radius plus the skin).
 template <class Real, class Exec>

@@ -100,6 +100,8 @@ class Simulation {
   void add_particle(int species, const Vec3<double>& x, const Vec3<double>& v, const Vec3<double>& omega = {},
                     const Quat<double>& q = {});
   void force_rebuild() { search_.due = true; rebuild_all_ = true; }
+  // Particles that grow in place ([insertion] grow_from): their size now, a fraction of full size.
+  double growth_scale() const { return growth_scale_; }
 
   // The ranks the run is divided among (kernels/engine/detail/stepper_ranks.hpp); set before
   // setup() or restore(). One rank (the default) is the run as it always was.
@@ -137,6 +139,7 @@ class Simulation {
   void update_mesh_poses();
   void read_step_stats();
   void predict_rebuild();
+  void apply_growth(double t);
   void guard_offenders(GuardTrip trip, double limit, int worst);
   void export_pair_history(const std::vector<std::int64_t>& ids, HostContactHistory& out) const;
   void import_pair_history(const RunState& s, const std::vector<std::int64_t>& ids);
@@ -198,6 +201,8 @@ class Simulation {
   ParticleReorder<Real, Exec> reorder_;
   ForceAccumulator<Real, Exec> acc_;
   bool forces_zeroed_ = false;  // the opening pass cleared f and t after using them
+  double growth_scale_ = 1.0;   // the species' lengths now, a fraction of full size (apply_growth)
+  bool clear_gaps_ = false;     // the sizes changed: no separation bound holds after the next build
   // This step's statistics, reduced on the device and read once at the end of the step.
   Kokkos::View<ContactStats<Real>, mem> pair_stats_[kTypes];
   Kokkos::View<detail::KickStats<Real>, mem> kick_stats_;

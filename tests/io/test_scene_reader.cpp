@@ -277,6 +277,37 @@ const std::vector<BadCase> kBadCases = {
      "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\n"
      "total_count = 100\ntotal_mass = 0.5 #!\n",
      {"insertion.total_mass", "both", "at most one"}},
+    // growth in place: a start size in (0, 1] with its time, one batch, no given particles, the
+    // drum still until the particles have grown
+    {"grow_from_zero", "insertion",
+     "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\ntotal_count = 100\n"
+     "grow_from = 0 #!\ngrow_time = 0.1\n",
+     {"insertion.grow_from", "(0, 1]"}},
+    {"grow_from_above_one", "insertion",
+     "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\ntotal_count = 100\n"
+     "grow_from = 1.5 #!\ngrow_time = 0.1\n",
+     {"insertion.grow_from", "(0, 1]"}},
+    {"grow_from_without_time", "insertion",
+     "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\ntotal_count = 100\n"
+     "grow_from = 0.5\n", {"insertion.grow_time", "both or neither"}},
+    {"grow_time_without_from", "insertion",
+     "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\ntotal_count = 100\n"
+     "grow_time = 0.1 #!\n", {"insertion.grow_time", "without grow_from"}},
+    {"grow_time_not_positive", "insertion",
+     "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\ntotal_count = 100\n"
+     "grow_from = 0.5\ngrow_time = 0 #!\n", {"insertion.grow_time", "> 0"}},
+    {"grow_in_batches", "insertion",
+     "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\ntotal_count = 100\n"
+     "grow_from = 0.5\ngrow_time = 0.1\nbatch_size = 10 #!\n",
+     {"insertion.batch_size", "one batch"}},
+    {"grow_while_drum_turns", "insertion",
+     "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\ntotal_count = 100\n"
+     "grow_from = 0.5 #!\ngrow_time = 0.1\n",
+     {"insertion.grow_from", "the drum starts turning at 0 s", "start_time >= insertion.grow_time"}},
+    {"grow_with_given_particles", "insertion",
+     "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\ntotal_count = 100\n"
+     "grow_from = 0.5 #!\ngrow_time = 0.1\n[[particle]]\nspecies = \"small\"\nposition = [0, 0, 0]\n",
+     {"insertion.grow_from", "given particles", "inserted particles only"}},
     {"total_count_zero",
      "insertion",
      "[insertion]\nregion = { type = \"box\", lo = [-0.01, -0.01, -0.01], hi = [0.01, 0.01, 0.01] }\n"
@@ -594,6 +625,27 @@ TEST(SceneReader, MassFractionsWithTotalMassAndCylinderRegion) {
   EXPECT_EQ(sc.insertion.every_steps, 500);
   EXPECT_EQ(sc.insertion.velocity, (tumbler::Vec3d{0, 0, -1}));
   EXPECT_EQ(sc.insertion.max_attempts, 50);
+}
+
+// Growth in place: the keys, and the size they give against time (linear from grow_from at t = 0
+// to full size at grow_time, full afterwards).
+TEST(SceneReader, GrowthInPlaceKeys) {
+  const Scene sc = parse_scene(
+      make_scene({{"walls", "[wall.drum]\nradius = 0.07\nlength = 0.14\nmantle_material = \"steel\"\nperiod = 2.0\nstart_time = 0.5\n"},
+                  {"insertion",
+                   "[insertion]\nregion = { type = \"box\", lo = [-0.04, -0.06, -0.04], hi = [0.04, 0.06, 0.04] }\n"
+                   "total_count = 1000\ngrow_from = 0.4\ngrow_time = 0.3\n"}}),
+      kFile);
+  EXPECT_TRUE(sc.insertion.grows());
+  EXPECT_EQ(sc.insertion.grow_from, 0.4);
+  EXPECT_EQ(sc.insertion.grow_time, 0.3);
+  EXPECT_DOUBLE_EQ(sc.insertion.growth_scale(0.0), 0.4);
+  EXPECT_DOUBLE_EQ(sc.insertion.growth_scale(0.15), 0.7);
+  EXPECT_EQ(sc.insertion.growth_scale(0.3), 1.0);
+  EXPECT_EQ(sc.insertion.growth_scale(2.0), 1.0);
+  const Scene plain = parse_scene(make_scene({}), kFile);
+  EXPECT_FALSE(plain.insertion.grows());
+  EXPECT_EQ(plain.insertion.growth_scale(0.0), 1.0);
 }
 
 TEST(SceneReader, CountsIntegersForFloatsAndInteractionsInheritDefault) {

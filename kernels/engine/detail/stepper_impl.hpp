@@ -48,6 +48,10 @@ Simulation<Real, Exec, HasSQ>::Simulation(const std::vector<Scene>& members) {
     cells.push_back(double(detail::cell_edge(Real(rmax), skin)));
   }
   check_batch_members(members, skins, cells);
+  for (const Scene& m : members)
+    if (m.insertion.grows())
+      throw Error(m.source_path + " [insertion].grow_from", "particles that grow in place run one scene a process, not in a batch",
+                  "the ensemble with --jobs J (one process a member), or the scene without grow_from");
   b.species_per_member = int(b.tables[0].species.size());
   b.materials_per_member = int(b.tables[0].pairs.size());
   tables_ = merge_member_tables(b.tables);
@@ -240,6 +244,10 @@ void Simulation<Real, Exec, HasSQ>::setup() {
     compute_forces(false);
     return;
   }
+  if (scene_.insertion.grows() && distributed())
+    throw Error(scene_.source_path + " [insertion].grow_from", "particles that grow in place run in one process",
+                "the scene without mpirun (or without grow_from; a grown bed can start a run on ranks through [initial_state])");
+  apply_growth(0.0);
   if (!scene_.particles.empty()) {
     const NewParticles given = given_particles(scene_, tables_);
     if (distributed()) {
@@ -260,14 +268,32 @@ void Simulation<Real, Exec, HasSQ>::step() {
   else if (insertion_.due(scene_, step_)) insert_batch();
   open_kick_and_drift();
   advance_clock();
+  apply_growth(time_);
   // The rebuild test was made at the end of the previous step (or by insertion, restore, an
   // overflowing contact pool); code that moves particles by hand between steps calls force_rebuild().
   if (search_.due) rebuild();
   else if (distributed()) exchange_ghosts();
+  if (clear_gaps_) {
+    if constexpr (HasSQ) Kokkos::deep_copy(Exec(), search_.gap.values, 0.0f);
+    clear_gaps_ = false;
+  }
   pair_forces();
   wall_forces_and_close_kick(true);
   ++step_;
   check_guard();
+}
+
+// Particles that grow in place: the species' lengths for time t. While they change, the lists
+// are rebuilt every step (their reach grows with the particles) and the separation cache's
+// bounds, made for the smaller shapes, are dropped.
+template <class Real, class Exec, bool HasSQ>
+void Simulation<Real, Exec, HasSQ>::apply_growth(double t) {
+  const double s = scene_.insertion.growth_scale(t);
+  if (s == growth_scale_) return;
+  growth_scale_ = s;
+  upload_species_scale(tables_, s, dev_);
+  search_.due = true;
+  clear_gaps_ = true;
 }
 
 template <class Real, class Exec, bool HasSQ>

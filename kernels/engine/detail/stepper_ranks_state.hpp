@@ -177,6 +177,11 @@ RunState Simulation<Real, Exec, HasSQ>::gather_state() const {
 // from the build positions with the stored history, as on one rank.
 template <class Real, class Exec, bool HasSQ>
 void Simulation<Real, Exec, HasSQ>::restore_ranks(const RunState& s) {
+  if (scene_.insertion.growth_scale(s.time) < 1.0)
+    throw Error(scene_.source_path + " [insertion].grow_from",
+                "the checkpoint is from t = " + std::to_string(s.time) + " s, while the particles still grow in place (until grow_time), "
+                "which runs in one process",
+                "resume it without mpirun until the particles have grown, then on ranks");
   const std::size_t n = s.particles.n;
   if (s.build_positions.size() != 3 * n || s.forces.size() != 3 * n) throw Error("checkpoint", "particle arrays have inconsistent lengths");
   const int P = comm_->size(), me = comm_->rank();

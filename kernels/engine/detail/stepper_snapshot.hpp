@@ -148,6 +148,7 @@ void Simulation<Real, Exec, HasSQ>::restore_local(const RunState& s) {
   search_.count_pairs(report_);
   search_.due = false;
   predict_rebuild();
+  apply_growth(time_);  // a run stopped while its particles grew goes on growing them
 }
 
 // Pair state and wall springs from the checkpoint's history, by (owner id, partner id).
