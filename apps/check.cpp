@@ -191,6 +191,9 @@ int cmd_check(const std::string& path, const std::string& backend, int sample_st
                  ins.inserted, batch, (ins.to_insert + batch - 1) / std::max<std::int64_t>(batch, 1));
     } else if (ins.to_insert > 0) {
       fmt::print("  insertion: the first batch of {} particles fits the region\n", ins.inserted);
+      if (scene.insertion.grows())
+        fmt::print("  insertion: placed at {:g} of their size, the particles grow to full size by t = {:g} s\n",
+                   scene.insertion.grow_from, scene.insertion.grow_time);
     }
     print_decompositions(*engine, ranks);
     if (sample_steps <= 0) return finish();

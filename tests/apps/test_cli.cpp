@@ -72,6 +72,16 @@ TEST(Cli, CheckPrintsTimeScalesAndCounts) {
     EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
 }
 
+// A bed grown in place: tumbler check places all of it at its start size and says so. The densest
+// of the Run C mixtures (small prolate-big oblate, fill 38%) has no room at full size.
+TEST(Cli, CheckPlacesABedGrownInPlaceAtItsStartSize) {
+  const std::string scene = std::string(TUMBLER_SOURCE_DIR) + "/scenes/thesis_run_c_small_prolate_big_oblate_fill.toml";
+  const Result r = run("check " + scene + " --sample-steps 0");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("the first batch of 800 particles fits the region"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("placed at 0.4 of their size, the particles grow to full size by t = 0.4 s"), std::string::npos) << r.out;
+}
+
 TEST(Cli, CheckWarnsWhenTheStepIsTooLarge) {
   const fs::path d = tmp("dt");
   std::ifstream in(demo);
