@@ -246,7 +246,8 @@ void Simulation<Real, Exec, HasSQ>::setup() {
   }
   if (scene_.insertion.grows() && distributed())
     throw Error(scene_.source_path + " [insertion].grow_from", "particles that grow in place run in one process",
-                "the scene without mpirun (or without grow_from; a grown bed can start a run on ranks through [initial_state])");
+                "the scene without mpirun until the particles have grown (a checkpoint from after grow_time resumes on ranks), "
+                "or the scene without grow_from");
   apply_growth(0.0);
   if (!scene_.particles.empty()) {
     const NewParticles given = given_particles(scene_, tables_);
