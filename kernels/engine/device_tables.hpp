@@ -40,6 +40,22 @@ struct DeviceTables {
   int mesh_slot0() const { return (has_drum ? 3 : 0) + nplanes; }
 };
 
+// One species as the kernels read it, at `scale` x its size (1: as the scene gives it). A scaled
+// species is a smaller particle of the same density (particles that grow in place, [insertion]
+// grow_from): lengths x s, mass x s^3, inertia x s^5, so that landing and contact are as for
+// particles of that size. With it the turn reach of the separation bound.
+template <class Real>
+SpeciesParams<Real> device_species(const SpeciesParams<double>& s, double scale) {
+  const double s3 = scale * scale * scale, s5 = s3 * scale * scale;
+  SpeciesParams<Real> r;
+  r.shape = s.shape; r.material = s.material; r.radius = Real(s.radius * scale);
+  r.a = Real(s.a * scale); r.b = Real(s.b * scale); r.c = Real(s.c * scale); r.n1 = Real(s.n1); r.n2 = Real(s.n2);
+  r.mass = Real(s.mass * s3); r.inv_mass = Real(s.inv_mass / s3);
+  for (int e = 0; e < 3; ++e) { r.inertia[e] = Real(s.inertia[e] * s5); r.inv_inertia[e] = Real(s.inv_inertia[e] / s5); }
+  r.turn_reach = r.radius * inertia_spread(r);
+  return r;
+}
+
 // Species (with the turn reach of the separation bound) and material pairs.
 template <class Real, class Exec>
 void upload_species(const Scene& scene, const ModelTables& tables, bool has_sq, DeviceTables<Real, Exec>& d) {
@@ -49,12 +65,7 @@ void upload_species(const Scene& scene, const ModelTables& tables, bool has_sq, 
   auto hs = Kokkos::create_mirror_view(d.species);
   for (std::size_t k = 0; k < ns; ++k) {
     const auto& s = tables.species[k];
-    SpeciesParams<Real> r;
-    r.shape = s.shape; r.material = s.material; r.radius = Real(s.radius);
-    r.a = Real(s.a); r.b = Real(s.b); r.c = Real(s.c); r.n1 = Real(s.n1); r.n2 = Real(s.n2);
-    r.mass = Real(s.mass); r.inv_mass = Real(s.inv_mass);
-    for (int e = 0; e < 3; ++e) { r.inertia[e] = Real(s.inertia[e]); r.inv_inertia[e] = Real(s.inv_inertia[e]); }
-    r.turn_reach = r.radius * inertia_spread(r);
+    const SpeciesParams<Real> r = device_species<Real>(s, 1.0);
     hs(k) = r;
     d.max_bounding_radius = std::max<Real>(d.max_bounding_radius, r.radius);
     d.min_bounding_radius = std::min(d.min_bounding_radius, s.radius);
@@ -73,23 +84,12 @@ void upload_species(const Scene& scene, const ModelTables& tables, bool has_sq, 
   Kokkos::deep_copy(d.pairs, hp);
 }
 
-// The species at `scale` x their size (particles that grow in place, [insertion] grow_from): a
-// smaller particle of the same density (lengths x s, mass x s^3, inertia x s^5), so that
-// landing and contact are as for particles of that size. The largest and smallest bounding
-// radii, which size the cells and the skin, stay the full ones.
+// The species at `scale` x their size (device_species); the largest and smallest bounding radii,
+// which size the cells and the skin, stay the full ones.
 template <class Real, class Exec>
 void upload_species_scale(const ModelTables& tables, double scale, DeviceTables<Real, Exec>& d) {
-  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), d.species);
-  for (std::size_t k = 0; k < tables.species.size(); ++k) {
-    const auto& s = tables.species[k];
-    SpeciesParams<Real>& r = hs(k);
-    r.radius = Real(s.radius * scale);
-    r.a = Real(s.a * scale); r.b = Real(s.b * scale); r.c = Real(s.c * scale);
-    const double s3 = scale * scale * scale, s5 = s3 * scale * scale;
-    r.mass = Real(s.mass * s3); r.inv_mass = Real(s.inv_mass / s3);
-    for (int e = 0; e < 3; ++e) { r.inertia[e] = Real(s.inertia[e] * s5); r.inv_inertia[e] = Real(s.inv_inertia[e] / s5); }
-    r.turn_reach = r.radius * inertia_spread(r);
-  }
+  auto hs = Kokkos::create_mirror_view(d.species);
+  for (std::size_t k = 0; k < tables.species.size(); ++k) hs(k) = device_species<Real>(tables.species[k], scale);
   Kokkos::deep_copy(d.species, hs);
 }
 

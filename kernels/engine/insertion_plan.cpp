@@ -34,16 +34,16 @@ NewParticles InsertionPlan::next_batch(const Scene& scene, const ModelTables& ta
     left[k] -= 1;
     pool -= 1;
   }
+  // Particles that grow in place are placed at their start size and mass.
+  const double s0 = scene.insertion.growth_scale(0.0);
   std::vector<double> radii;
-  // Particles that grow in place are placed at their start size.
-  for (const auto& s : tables.species) radii.push_back(s.radius * scene.insertion.growth_scale(0.0));
+  for (const auto& s : tables.species) radii.push_back(s.radius * s0);
   // Batched insertion places what fits; the rest stays in the count still to insert and comes
   // with the next batches (every_steps later). A single batch (batch_size = 0) must fit at once.
   const bool partial = scene.insertion.batch_size > 0;
   const auto placed = place_particles(scene.insertion, todo, radii, existing, rng, scene.source_path + " [insertion]", partial);
   if (placed.size() < todo.size()) short_batches += 1;
   const auto& g = scene.simulation.gravity;
-  const double s0 = scene.insertion.growth_scale(0.0);
   for (const PlacedParticle& pp : placed) {
     const double mass = tables.species[std::size_t(pp.species)].mass * s0 * s0 * s0;
     const double f[3] = {mass * g[0], mass * g[1], mass * g[2]};
